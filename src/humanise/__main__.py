@@ -1,0 +1,5 @@
+import sys
+
+from humanise.cli.main import main
+
+sys.exit(main())

@@ -1,0 +1,50 @@
+"""The canonical 22-joint body skeleton shared by every body backend.
+
+The joints and their order are SMPL's body joints, so AMASS poses map onto it one to one.
+``body_pose[:, j - 1]`` is the rotation of joint ``j`` (1..21) relative to its parent, in
+the parent's body-aligned axes; ``global_orient`` is the pelvis rotation in the world.
+In the rest pose (all rotations zero) the body stands upright, z-up, facing -y, its left
+side towards +x (the same canonical frame as anny and as SMPL-X rotated to z-up).
+"""
+
+from __future__ import annotations
+
+JOINT_NAMES: tuple[str, ...] = (
+    "pelvis",
+    "left_hip",
+    "right_hip",
+    "spine1",
+    "left_knee",
+    "right_knee",
+    "spine2",
+    "left_ankle",
+    "right_ankle",
+    "spine3",
+    "left_foot",
+    "right_foot",
+    "neck",
+    "left_collar",
+    "right_collar",
+    "head",
+    "left_shoulder",
+    "right_shoulder",
+    "left_elbow",
+    "right_elbow",
+    "left_wrist",
+    "right_wrist",
+)
+
+PARENTS: tuple[int, ...] = (
+    -1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19,
+)
+
+NUM_JOINTS = len(JOINT_NAMES)
+NUM_BODY_JOINTS = NUM_JOINTS - 1  # the joints that body_pose rotates (all but the pelvis)
+
+# The facing direction of the rest pose in the body frame (see the module docstring).
+FORWARD_AXIS = (0.0, -1.0, 0.0)
+UP_AXIS = (0.0, 0.0, 1.0)
+
+
+def joint_index(name: str) -> int:
+    return JOINT_NAMES.index(name)

@@ -1,0 +1,1 @@
+"""The ``humanise`` command: thin subcommands over the library."""

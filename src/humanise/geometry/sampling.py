@@ -1,0 +1,25 @@
+"""Point sampling."""
+
+from __future__ import annotations
+
+import numpy as np
+from jaxtyping import Float, Int
+
+
+def farthest_point_sampling(
+    points: Float[np.ndarray, "N D"], count: int, start_index: int = 0
+) -> Int[np.ndarray, " K"]:
+    """Indices of ``count`` points, each the farthest from those chosen before it.
+
+    Deterministic: starts at ``start_index`` and breaks ties by the lowest index.
+    """
+    points = np.asarray(points, dtype=np.float64)
+    if not 0 < count <= len(points):
+        raise ValueError(f"cannot choose {count} of {len(points)} points")
+    chosen = np.empty(count, dtype=np.int64)
+    chosen[0] = start_index
+    distance = np.linalg.norm(points - points[start_index], axis=1)
+    for i in range(1, count):
+        chosen[i] = int(np.argmax(distance))
+        distance = np.minimum(distance, np.linalg.norm(points - points[chosen[i]], axis=1))
+    return chosen
