@@ -25,6 +25,8 @@ install-test: $(VENV)/.installed-test
 
 demo: install
 	$(BIN)/humanise body info
+	$(BIN)/humanise scene make --seed 0 --out out/demo/scene.npz
+	$(BIN)/humanise scene info out/demo/scene.npz
 
 lint: install-test
 	$(BIN)/ruff check src tests benchmarks
@@ -35,6 +37,7 @@ test: lint
 
 bench: install
 	$(BIN)/python benchmarks/body_forward.py
+	$(BIN)/python benchmarks/scene_io.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .mypy_cache

@@ -18,8 +18,14 @@ def farthest_point_sampling(
         raise ValueError(f"cannot choose {count} of {len(points)} points")
     chosen = np.empty(count, dtype=np.int64)
     chosen[0] = start_index
-    distance = np.linalg.norm(points - points[start_index], axis=1)
+    # squared distances: same argmax, no square roots
+    distance = ((points - points[start_index]) ** 2).sum(axis=1)
+    scratch = np.empty_like(points)
+    step = np.empty(len(points))
     for i in range(1, count):
         chosen[i] = int(np.argmax(distance))
-        distance = np.minimum(distance, np.linalg.norm(points - points[chosen[i]], axis=1))
+        np.subtract(points, points[chosen[i]], out=scratch)
+        np.square(scratch, out=scratch)
+        scratch.sum(axis=1, out=step)
+        np.minimum(distance, step, out=distance)
     return chosen

@@ -24,19 +24,26 @@ def fit_box(points: Float[np.ndarray, "N 3"]) -> tuple[np.ndarray, np.ndarray, f
     points = np.asarray(points, dtype=np.float64)
     xy = points[:, :2]
     try:
-        hull = xy[ConvexHull(xy).vertices] if len(xy) >= 3 else xy
-    except QhullError:  # collinear or duplicate points
-        hull = xy
-    best = (np.inf, 0.0)
-    for i in range(len(hull)):
-        edge = hull[(i + 1) % len(hull)] - hull[i]
-        if np.linalg.norm(edge) < 1e-9:
-            continue
-        angle = float(np.arctan2(edge[1], edge[0]))
-        local = _rotate(xy, -angle)
-        area = np.ptp(local[:, 0]) * np.ptp(local[:, 1])
-        if area < best[0] - 1e-12:
-            best = (area, angle)
+        hull = xy[ConvexHull(xy).vertices]
+    except (QhullError, ValueError):  # fewer than 3 points, or all on a line (a wall)
+        hull = None
+    if hull is None:
+        centred = xy - xy.mean(0)
+        direction = np.linalg.svd(centred, full_matrices=False)[2][0] if len(xy) > 1 \
+            else np.array([1.0, 0.0])
+        best = (0.0, float(np.arctan2(direction[1], direction[0])))
+    else:
+        best = (np.inf, 0.0)
+        # the smallest rectangle has a side along a hull edge; the hull's extent is the set's
+        for i in range(len(hull)):
+            edge = hull[(i + 1) % len(hull)] - hull[i]
+            if np.linalg.norm(edge) < 1e-9:
+                continue
+            angle = float(np.arctan2(edge[1], edge[0]))
+            local = _rotate(hull, -angle)
+            area = np.ptp(local[:, 0]) * np.ptp(local[:, 1])
+            if area < best[0] - 1e-12:
+                best = (area, angle)
     yaw = best[1]
     local = _rotate(xy, -yaw)
     size_xy = np.ptp(local, axis=0)
@@ -69,8 +76,8 @@ def estimate_front(points: Float[np.ndarray, "N 3"], center: np.ndarray, size: n
     back[axis] = np.sign(offset[axis]) or 1.0
     back_world = _rotate(back[None], yaw)[0]
     front = -np.array([back_world[0], back_world[1], 0.0])
-    # the yaw whose local -y is the front: Rz(new_yaw) @ (0, -1) = front
-    new_yaw = float(np.arctan2(-front[0], front[1]))
+    # the yaw whose local -y is the front: Rz(new_yaw) @ (0, -1) = (sin, -cos) = front
+    new_yaw = float(np.arctan2(front[0], -front[1]))
     return new_yaw, front
 
 

@@ -65,7 +65,7 @@ def save_scene(scene: Scene, path: str | Path) -> Path:
     if scene.normals is not None:
         arrays["normals"] = np.asarray(scene.normals, dtype=np.float32)
     with atomic_path(path) as tmp, open(tmp, "wb") as handle:
-        np.savez_compressed(handle, **arrays)
+        np.savez_compressed(handle, **arrays)  # type: ignore[arg-type]
     return path
 
 

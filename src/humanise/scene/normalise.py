@@ -35,24 +35,39 @@ def fit_plane(points: Float[np.ndarray, "N 3"], iterations: int = 3,
     return normal, offset
 
 
-def floor_points(scene: Scene) -> Float[np.ndarray, "K 3"]:
-    """The points of the floor: the floor-labelled ones, or else the lowest horizontal layer
-    (the densest 4 cm slab among the lowest 30 cm of points with upward normals)."""
+def floor_points(scene: Scene, seed: int = 0) -> Float[np.ndarray, "K 3"]:
+    """The points of the floor: the floor-labelled ones, or else the inliers of the best
+    near-horizontal plane with almost nothing below it (seeded RANSAC over the points that
+    face up, or all points when there are no normals)."""
     labelled = scene.points[scene.semantic_ids == FLOOR]
     if len(labelled) >= 3:
         return labelled.astype(np.float64)
     points = scene.points.astype(np.float64)
-    candidates = points
-    if scene.normals is not None:
-        upward = np.abs(scene.normals[:, 2]) > 0.9
-        if upward.sum() >= 3:
-            candidates = points[upward]
-    z = candidates[:, 2]
-    low = candidates[z < np.percentile(z, 1) + 0.30]
-    edges = np.arange(low[:, 2].min(), low[:, 2].max() + 0.04, 0.02)
-    counts = np.array([(np.abs(low[:, 2] - e) < 0.02).sum() for e in edges])
-    level = edges[int(np.argmax(counts))]
-    return low[np.abs(low[:, 2] - level) < 0.04]
+    if scene.normals is not None and (np.abs(scene.normals[:, 2]) > 0.9).sum() >= 3:
+        points = points[np.abs(scene.normals[:, 2]) > 0.9]
+    rng = np.random.default_rng(seed)
+    probe = points[rng.choice(len(points), min(len(points), 20000), replace=False)]
+    low = probe[probe[:, 2] <= np.percentile(probe[:, 2], 40)]
+    best, best_score = None, -1.0
+    for _ in range(300):
+        a, b, c = low[rng.choice(len(low), 3, replace=False)]
+        normal = np.cross(b - a, c - a)
+        norm = np.linalg.norm(normal)
+        if norm < 1e-9:
+            continue
+        normal = normal / norm * np.sign(normal[2] or 1.0)
+        if normal[2] < np.cos(np.radians(20)):
+            continue
+        distance = probe @ normal - normal @ a
+        inliers = np.abs(distance) < 0.02
+        below = distance < -0.05
+        score = inliers.sum() - 10.0 * below.sum()  # the floor has nothing under it
+        if score > best_score:
+            best, best_score = (normal, float(normal @ a)), score
+    if best is None:
+        raise UserError(f"scene {scene.scene_id}: no horizontal plane to take for the floor")
+    normal, offset = best
+    return points[np.abs(points @ normal - offset) < 0.02]
 
 
 def floor_height(scene: Scene) -> float:
@@ -87,15 +102,22 @@ def normalise(scene: Scene) -> Scene:
 
 def downsample(scene: Scene, count: int, method: str = "uniform", seed: int = 0) -> Scene:
     """``count`` points of the scene, uniformly at random or by farthest-point sampling;
-    labels, instance ids and objects follow."""
+    labels, instance ids and objects follow.
+
+    ``fps`` runs over a uniform pre-sample of ``8 * count`` points when the scene is larger
+    (exact FPS over 200k points costs seconds; the pre-sample keeps the spread)."""
     if count >= scene.num_points:
         return scene
     if method == "uniform":
         indices = np.sort(np.random.default_rng(seed).choice(scene.num_points, count,
                                                              replace=False))
     elif method == "fps":
-        start = int(np.random.default_rng(seed).integers(scene.num_points))
-        indices = np.sort(farthest_point_sampling(scene.points, count, start_index=start))
+        rng = np.random.default_rng(seed)
+        pool = np.arange(scene.num_points)
+        if scene.num_points > 8 * count:
+            pool = np.sort(rng.choice(scene.num_points, 8 * count, replace=False))
+        start = int(rng.integers(len(pool)))
+        indices = np.sort(pool[farthest_point_sampling(scene.points[pool], count, start)])
     else:
         raise UserError(f"unknown down-sampling method {method!r} (uniform or fps)")
     return scene.select(indices)

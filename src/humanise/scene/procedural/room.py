@@ -14,7 +14,8 @@ ROOM_SIZES = {  # (min side, max side) in metres
 
 @dataclass(frozen=True)
 class Opening:
-    """A door or window in wall ``wall``: ``start``..``end`` metres along it, ``bottom``..``top``."""
+    """A door or window in wall ``wall``: ``start``..``end`` metres along it, from
+    ``bottom`` to ``top`` in height."""
 
     kind: str
     wall: int

@@ -16,19 +16,19 @@ def sample_box_surfaces(centers: np.ndarray, halves: np.ndarray, yaws: np.ndarra
     scanner would not see them.
     """
     faces = []  # (box, axis, sign, area)
-    for k, half in enumerate(halves):
-        for axis in range(3):
-            others = [a for a in range(3) if a != axis]
+    for box_index, half in enumerate(halves):
+        for face_axis_index in range(3):
+            others = [a for a in range(3) if a != face_axis_index]
             area = 4 * half[others[0]] * half[others[1]]
-            faces += [(k, axis, sign, area) for sign in (-1.0, 1.0)]
+            faces += [(box_index, face_axis_index, sign, area) for sign in (-1.0, 1.0)]
     face_box = np.array([f[0] for f in faces])
     face_axis = np.array([f[1] for f in faces])
     face_sign = np.array([f[2] for f in faces])
     areas = np.array([f[3] for f in faces])
     counts = rng.poisson(areas * density)
     box_totals = np.bincount(face_box, weights=counts, minlength=len(halves))
-    for k in np.flatnonzero(box_totals < 8):  # at least 8 points a box, on its largest faces
-        mine = np.flatnonzero(face_box == k)
+    for sparse_box in np.flatnonzero(box_totals < 8):  # at least 8 points on each box
+        mine = np.flatnonzero(face_box == sparse_box)
         counts[mine[np.argsort(-areas[mine])[:2]]] += 4
     face_of_point = np.repeat(np.arange(len(faces)), counts)
     uv = rng.uniform(-1.0, 1.0, size=(len(face_of_point), 3))

@@ -1,0 +1,198 @@
+"""glTF / GLB scenes: one object per mesh node, its category from the node name.
+
+The surfaces are sampled into a point cloud, area-weighted, at a fixed density, so that the
+scene looks like a scan to the rest of the toolkit.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from jaxtyping import Float, Int
+
+from humanise.errors import UserError
+from humanise.geometry.mesh_sampling import sample_surface, triangle_areas
+from humanise.scene.labels import LabelMap
+from humanise.scene.scannet import object_from_points
+from humanise.scene.types import Scene
+
+MIN_POINTS_PER_OBJECT = 50
+GREY = 128
+# glTF's y-up frame -> our z-up frame: x -> x, y -> z, z -> -y (a +90 degree turn about x).
+R_ZUP_YUP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+_SUFFIX = re.compile(r"(?:[._\-\s]\d+)+$")  # chair_2, table.001, cabinet.1, sofa-3
+
+
+@dataclass
+class _Part:
+    """One node's samples, in the file's frame."""
+
+    name: str
+    label: str
+    points: Float[np.ndarray, "K 3"]
+    normals: Float[np.ndarray, "K 3"]
+    colors: Int[np.ndarray, "K 3"]
+    vertices: Float[np.ndarray, "V 3"]  # the node's mesh vertices (to find the up axis)
+
+
+def category_from_node(name: str) -> str:
+    """The category a node name stands for: numeric suffixes stripped, underscores and
+    dashes read as spaces ("chair_2" -> "chair", "table.001" -> "table",
+    "coffee_table.2" -> "coffee table")."""
+    stem = _SUFFIX.sub("", name.strip()) or name.strip()
+    return re.sub(r"[_\-]+", " ", stem).strip().lower()
+
+
+def load_gltf(path: str | Path, label_map: LabelMap | None = None,
+              points_per_m2: float = 2000.0, seed: int = 0,
+              scene_id: str | None = None) -> Scene:
+    """Load a .glb/.gltf scene as a labelled point cloud.
+
+    Each mesh node is one object (ids 1, 2, ... in node-name order), ``floor``, ``wall`` and
+    ``ceiling`` nodes included. Its label is ``label_map.fine()`` of the node name when the
+    map renames that exact name, else of the name's category (``category_from_node``).
+    Surfaces are sampled area-weighted at ``points_per_m2`` (default 2000 points per m^2,
+    about 2.2 cm between points), at least 50 points per object, with a generator seeded
+    from ``(seed, node index)`` so loading is deterministic. Colours come from the mesh's
+    vertex/face colours, base-colour texture or base-colour factor, else grey 128.
+
+    glTF is y-up by specification, but files are often stored z-up; the up axis is taken as
+    the axis along which the ``floor`` node is thinnest, and as y (the glTF default) when
+    there is no floor node. A y-up scene is turned to z-up; ``meta["up_axis"]`` records the
+    axis found, ``T_normalised_original`` stays the identity.
+
+    Raises:
+        UserError: a missing, unreadable or truncated file, or one with no mesh surface.
+    """
+    path = Path(path)
+    label_map = label_map or LabelMap()
+    parts = _sample_parts(path, label_map, points_per_m2, seed)
+    up_axis, up_source = _up_axis(parts, path)
+    if up_axis == "y":
+        for part in parts:
+            part.points = part.points @ R_ZUP_YUP.T
+            part.normals = part.normals @ R_ZUP_YUP.T
+    points = np.concatenate([p.points for p in parts]).astype(np.float32)
+    offsets = np.cumsum([0] + [len(p.points) for p in parts])
+    instance_ids = np.zeros(len(points), np.int32)
+    semantic_ids = np.zeros(len(points), np.int16)
+    objects = []
+    for object_id, (part, start) in enumerate(zip(parts, offsets[:-1], strict=True), start=1):
+        indices = np.arange(start, start + len(part.points))
+        nyu40 = label_map.nyu40(part.label)
+        instance_ids[indices] = object_id
+        semantic_ids[indices] = nyu40
+        objects.append(object_from_points(object_id, part.label, nyu40, points, indices))
+    return Scene(
+        points=points, colors=np.concatenate([p.colors for p in parts]).astype(np.uint8),
+        instance_ids=instance_ids, semantic_ids=semantic_ids, objects=objects,
+        normals=np.concatenate([p.normals for p in parts]).astype(np.float32),
+        scene_id=scene_id or path.stem, source=str(path),
+        meta={"format": "gltf", "up_axis": up_axis, "up_axis_from": up_source,
+              "points_per_m2": points_per_m2, "seed": seed,
+              "nodes": [p.name for p in parts]},  # node of object id i at [i - 1]
+    )
+
+
+def _load_trimesh_scene(path: Path):  # -> trimesh.Scene
+    if not path.is_file():
+        raise UserError("glTF file not found", path)
+    if path.suffix.lower() not in (".glb", ".gltf"):
+        raise UserError("expected a .glb or .gltf file", path)
+    import trimesh  # heavy: imported on use
+
+    try:
+        return trimesh.load(path, force="scene")
+    except Exception as error:  # trimesh raises many kinds on bad files; report any in a line
+        reason = " ".join(str(error).split())[:200] or type(error).__name__
+        raise UserError(f"cannot read glTF ({type(error).__name__}: {reason})", path) from None
+
+
+def _sample_parts(path: Path, label_map: LabelMap, points_per_m2: float,
+                  seed: int) -> list[_Part]:
+    import trimesh
+
+    tm_scene = _load_trimesh_scene(path)
+    parts = []
+    for index, node in enumerate(sorted(tm_scene.graph.nodes_geometry)):
+        transform, geometry_name = tm_scene.graph.get(node)
+        mesh = tm_scene.geometry.get(geometry_name)
+        if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+            continue  # points, lines: no surface to sample
+        vertices = trimesh.transform_points(np.asarray(mesh.vertices, np.float64), transform)
+        faces = np.asarray(mesh.faces, np.int64)
+        area = float(triangle_areas(vertices, faces).sum())
+        if not area > 0:
+            continue
+        count = max(MIN_POINTS_PER_OBJECT, math.ceil(area * points_per_m2))
+        rng = np.random.default_rng([seed, index])
+        points, face_ids, normals = sample_surface(vertices, faces, count, rng)
+        colors = _face_colors(mesh)[face_ids]
+        parts.append(_Part(node, _label(node, label_map), points, normals, colors, vertices))
+    if not parts:
+        raise UserError("no mesh surfaces to sample in the file", path)
+    return parts
+
+
+def _label(node: str, label_map: LabelMap) -> str:
+    """The fine label of a node: a rename of the full node name wins over its category."""
+    renamed = label_map.fine(node)
+    if renamed != node.strip().lower():
+        return renamed
+    return label_map.fine(category_from_node(node))
+
+
+def _face_colors(mesh) -> Int[np.ndarray, "F 3"]:
+    """``[F, 3]`` uint8 colour per face: the mean of its vertices' colours, the face colour,
+    or grey when the file gives none."""
+    vertex = _vertex_colors(mesh)
+    if vertex is not None:
+        return vertex[mesh.faces].mean(axis=1).round().astype(np.uint8)
+    visual = mesh.visual
+    if getattr(visual, "kind", None) == "face":
+        return np.asarray(visual.face_colors)[:, :3].astype(np.uint8)
+    return np.full((len(mesh.faces), 3), GREY, np.uint8)
+
+
+def _vertex_colors(mesh) -> Int[np.ndarray, "V 3"] | None:
+    """``[V, 3]`` uint8 vertex colours from vertex colours, a base-colour texture (looked up
+    at the vertices' uv) or a base-colour factor; None when there are none."""
+    import trimesh
+
+    visual = mesh.visual
+    n = len(mesh.vertices)
+    if getattr(visual, "kind", None) == "vertex":
+        return np.asarray(visual.vertex_colors)[:, :3].astype(np.uint8)
+    material = getattr(visual, "material", None)
+    if material is None:
+        return None
+    image = getattr(material, "baseColorTexture", None)  # PBRMaterial (glTF)
+    if image is None:
+        image = getattr(material, "image", None)  # SimpleMaterial
+    factor = getattr(material, "baseColorFactor", None)
+    uv = getattr(visual, "uv", None)
+    if image is not None and uv is not None and len(uv) == n:
+        colors = trimesh.visual.uv_to_color(uv, image)[:, :3].astype(np.float64)
+        if factor is not None:  # glTF: base colour = texture * factor
+            colors *= np.asarray(factor, np.float64)[:3] / 255.0
+        return colors.round().astype(np.uint8)
+    if factor is not None:
+        return np.tile(np.asarray(factor)[:3].astype(np.uint8), (n, 1))
+    return None
+
+
+def _up_axis(parts: list[_Part], path: Path) -> tuple[str, str]:
+    """The up axis ("y" or "z") and where it came from ("floor" or "gltf default")."""
+    floor = [p.vertices for p in parts if p.label == "floor"]
+    if not floor:
+        return "y", "gltf default"
+    extent = np.ptp(np.concatenate(floor), axis=0)
+    axis = "xyz"[int(np.argmin(extent))]
+    if axis == "x":
+        raise UserError("the floor is thinnest along x: only y-up and z-up scenes are supported",
+                        path)
+    return axis, "floor"
