@@ -13,6 +13,7 @@ import sys
 from collections.abc import Sequence
 
 from humanise import __version__
+from humanise.cache import set_offline_environment
 from humanise.errors import UserError
 
 DESCRIPTION = """\
@@ -49,6 +50,7 @@ def _configure_logging(verbose: bool) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    set_offline_environment()
     parser = build_parser()
     args = parser.parse_args(argv)
     _configure_logging(verbose=args.verbose)
