@@ -87,38 +87,55 @@ def chair(rng: np.random.Generator) -> Furniture:
     return Furniture("chair", parts, seat_height=seat)
 
 
-def armchair(rng: np.random.Generator) -> Furniture:
-    seat = rng.uniform(0.40, 0.46)
-    w, d = rng.uniform(0.72, 0.90), rng.uniform(0.72, 0.85)
-    arm_w, back_d = rng.uniform(0.10, 0.16), rng.uniform(0.14, 0.20)
+@dataclass(frozen=True)
+class _Upholstered:
+    """Ranges (metres) of a seat with arms and a back, sitting on short legs."""
+
+    seat: tuple[float, float]
+    width: tuple[float, float]
+    depth: tuple[float, float]
+    arm: tuple[float, float]
+    back: tuple[float, float]
+    back_rise: tuple[float, float]  # top of the back above the seat
+    cushion: float  # seat cushion thickness
+    arm_rise: float  # arm tops above the seat
+    foot: float  # leg height
+    leg: float
+    leg_inset: float
+
+
+def _upholstered(label: str, spec: _Upholstered, rng: np.random.Generator) -> Furniture:
+    seat = rng.uniform(*spec.seat)
+    w, d = rng.uniform(*spec.width), rng.uniform(*spec.depth)
+    arm_w, back_d = rng.uniform(*spec.arm), rng.uniform(*spec.back)
     fabric = _pick(rng, FABRIC)
-    top = seat + rng.uniform(0.38, 0.48)
+    top = seat + rng.uniform(*spec.back_rise)
+    base = seat - spec.cushion
     parts = [
-        _box(-w / 2, w / 2, -d / 2, d / 2, 0.05, seat - 0.12, fabric),  # base
-        _box(-w / 2 + arm_w, w / 2 - arm_w, -d / 2, d / 2 - back_d, seat - 0.12, seat, fabric),
-        _box(-w / 2, -w / 2 + arm_w, -d / 2, d / 2, seat - 0.12, seat + 0.20, fabric),
-        _box(w / 2 - arm_w, w / 2, -d / 2, d / 2, seat - 0.12, seat + 0.20, fabric),
-        _box(-w / 2, w / 2, d / 2 - back_d, d / 2, seat - 0.12, top, fabric),
+        _box(-w / 2, w / 2, -d / 2, d / 2, spec.foot, base, fabric),
+        _box(-w / 2 + arm_w, w / 2 - arm_w, -d / 2, d / 2 - back_d, base, seat, fabric),
+        _box(-w / 2, -w / 2 + arm_w, -d / 2, d / 2, base, seat + spec.arm_rise, fabric),
+        _box(w / 2 - arm_w, w / 2, -d / 2, d / 2, base, seat + spec.arm_rise, fabric),
+        _box(-w / 2, w / 2, d / 2 - back_d, d / 2, base, top, fabric),
     ]
-    parts += _legs(w, d, 0.05, 0.04, _pick(rng, WOOD), inset=0.03)
-    return Furniture("armchair", parts, seat_height=seat)
+    parts += _legs(w, d, spec.foot, spec.leg, _pick(rng, WOOD), inset=spec.leg_inset)
+    return Furniture(label, parts, seat_height=seat)
+
+
+_ARMCHAIR = _Upholstered(seat=(0.40, 0.46), width=(0.72, 0.90), depth=(0.72, 0.85),
+                         arm=(0.10, 0.16), back=(0.14, 0.20), back_rise=(0.38, 0.48),
+                         cushion=0.12, arm_rise=0.20, foot=0.05, leg=0.04, leg_inset=0.03)
+_SOFA = _Upholstered(seat=(0.40, 0.45), width=(1.6, 2.3), depth=(0.82, 0.95),
+                     arm=(0.12, 0.20), back=(0.16, 0.22), back_rise=(0.35, 0.45),
+                     cushion=0.14, arm_rise=0.22, foot=0.06, leg=0.05, leg_inset=0.04)
+
+
+def armchair(rng: np.random.Generator) -> Furniture:
+    return _upholstered("armchair", _ARMCHAIR, rng)
 
 
 def sofa(rng: np.random.Generator) -> Furniture:
-    seat = rng.uniform(0.40, 0.45)
-    w, d = rng.uniform(1.6, 2.3), rng.uniform(0.82, 0.95)
-    arm_w, back_d = rng.uniform(0.12, 0.20), rng.uniform(0.16, 0.22)
-    fabric = _pick(rng, FABRIC)
-    top = seat + rng.uniform(0.35, 0.45)
-    parts = [
-        _box(-w / 2, w / 2, -d / 2, d / 2, 0.06, seat - 0.14, fabric),
-        _box(-w / 2 + arm_w, w / 2 - arm_w, -d / 2, d / 2 - back_d, seat - 0.14, seat, fabric),
-        _box(-w / 2, -w / 2 + arm_w, -d / 2, d / 2, seat - 0.14, seat + 0.22, fabric),
-        _box(w / 2 - arm_w, w / 2, -d / 2, d / 2, seat - 0.14, seat + 0.22, fabric),
-        _box(-w / 2, w / 2, d / 2 - back_d, d / 2, seat - 0.14, top, fabric),
-    ]
-    parts += _legs(w, d, 0.06, 0.05, _pick(rng, WOOD), inset=0.04)
-    return Furniture("sofa", parts, seat_height=seat)
+    return _upholstered("sofa", _SOFA, rng)
 
 
 def bed(rng: np.random.Generator) -> Furniture:
