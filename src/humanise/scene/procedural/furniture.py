@@ -10,7 +10,7 @@ and the HUMANISE motion ranges use (seat heights 0.40-0.50 m, beds 0.45-0.65 m, 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -46,7 +46,6 @@ class Furniture:
     seat_height: float | None = None
     top_height: float | None = None
     has_front: bool = True
-    extras: dict = field(default_factory=dict)
 
     @property
     def size(self) -> np.ndarray:
@@ -277,27 +276,29 @@ def box(rng: np.random.Generator) -> Furniture:
                      top_height=h, has_front=False)
 
 
-def lamp(rng: np.random.Generator) -> Furniture:
-    h = rng.uniform(1.4, 1.7)
-    shade = rng.uniform(0.30, 0.40)
+def _lamp(rng: np.random.Generator, height: tuple[float, float],
+          shade_width: tuple[float, float], base: float, pole: float, base_thick: float,
+          shade_height: float) -> Furniture:
+    """A base, a pole and a shade: floor and table lamps differ only in size."""
+    h, shade = rng.uniform(*height), rng.uniform(*shade_width)
     metal = _pick(rng, METAL)
     parts = [
-        _box(-0.14, 0.14, -0.14, 0.14, 0.0, 0.03, metal),
-        _box(-0.015, 0.015, -0.015, 0.015, 0.03, h - 0.25, metal),
-        _box(-shade / 2, shade / 2, -shade / 2, shade / 2, h - 0.25, h, _pick(rng, WHITE)),
+        _box(-base, base, -base, base, 0.0, base_thick, metal),
+        _box(-pole, pole, -pole, pole, base_thick, h - shade_height, metal),
+        _box(-shade / 2, shade / 2, -shade / 2, shade / 2, h - shade_height, h,
+             _pick(rng, WHITE)),
     ]
     return Furniture("lamp", parts, has_front=False)
+
+
+def lamp(rng: np.random.Generator) -> Furniture:
+    return _lamp(rng, (1.4, 1.7), (0.30, 0.40), base=0.14, pole=0.015, base_thick=0.03,
+                 shade_height=0.25)
 
 
 def table_lamp(rng: np.random.Generator) -> Furniture:
-    h, shade = rng.uniform(0.35, 0.55), rng.uniform(0.20, 0.28)
-    metal = _pick(rng, METAL)
-    parts = [
-        _box(-0.07, 0.07, -0.07, 0.07, 0.0, 0.02, metal),
-        _box(-0.01, 0.01, -0.01, 0.01, 0.02, h - 0.15, metal),
-        _box(-shade / 2, shade / 2, -shade / 2, shade / 2, h - 0.15, h, _pick(rng, WHITE)),
-    ]
-    return Furniture("lamp", parts, has_front=False)
+    return _lamp(rng, (0.35, 0.55), (0.20, 0.28), base=0.07, pole=0.01, base_thick=0.02,
+                 shade_height=0.15)
 
 
 def television(rng: np.random.Generator) -> Furniture:

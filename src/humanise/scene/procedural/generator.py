@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from humanise.errors import UserError
-from humanise.scene.labels import NYU40_IDS, LabelMap
+from humanise.scene.labels import LabelMap
 from humanise.scene.procedural.furniture import SITTABLE
 from humanise.scene.procedural.layout import Layout, Placed
 from humanise.scene.procedural.recipes import RECIPES, ROOM_TYPES
@@ -70,7 +70,7 @@ def _assemble(room: Room, placed: list[Placed], rng: np.random.Generator,
         objects.append(SceneObject(object_id, label, nyu40, center, size, float(yaw),
                                    np.arange(start, start + len(points)), front))
 
-    floor = sample_floor(room.polygon, room.area(), density, rng)
+    floor = sample_floor(room.polygon, density, rng)
     low, high = room.polygon.min(0), room.polygon.max(0)
     add_object("floor", floor, np.tile([0.0, 0.0, 1.0], (len(floor), 1)),
                _colors(FLOOR_COLOR, len(floor), rng),
@@ -137,4 +137,4 @@ def _jitter(colors: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return np.clip(colors + rng.normal(0.0, 6.0, size=colors.shape), 0, 255).astype(np.uint8)
 
 
-__all__ = ["DEFAULT_POINTS_PER_M2", "NYU40_IDS", "ROOM_TYPES", "procedural"]
+__all__ = ["DEFAULT_POINTS_PER_M2", "ROOM_TYPES", "procedural"]

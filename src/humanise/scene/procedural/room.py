@@ -39,10 +39,6 @@ class Room:
             out.append((a, b, np.array([-direction[1], direction[0]])))  # left of a->b (ccw)
         return out
 
-    def area(self) -> float:
-        x, y = self.polygon[:, 0], self.polygon[:, 1]
-        return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
-
 
 def make_room(rng: np.random.Generator, room_type: str) -> Room:
     low, high = ROOM_SIZES[room_type]

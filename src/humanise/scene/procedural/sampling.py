@@ -67,7 +67,7 @@ def points_in_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
     return inside
 
 
-def sample_floor(polygon: np.ndarray, area: float, density: float,
+def sample_floor(polygon: np.ndarray, density: float,
                  rng: np.random.Generator) -> np.ndarray:
     low, high = polygon.min(0), polygon.max(0)
     box_area = float(np.prod(high - low))
