@@ -1,0 +1,103 @@
+"""Measures of a clip computed through the body model: pelvis height, displacement, foot
+skating, lowest foot point, pelvis continuity. ``humanise motion info`` prints them and the
+tests check procedural and imported clips against them.
+
+Foot skating is measured on the mesh, where contact happens: a foot vertex is in contact on
+frames where it is within ``CONTACT_HEIGHT`` of the floor (z = 0). A stance of a foot is a
+run of consecutive frames in which that foot has contact vertices; its skating is the
+horizontal path length its contact vertices travel during the stance (per frame step, the
+median over the vertices in contact on both frames). ``foot_skating_m`` is the worst stance.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+import torch
+
+from humanise.body.regions import regions
+from humanise.body.skeleton import joint_index
+from humanise.body.types import BodyModel, LevelOfDetail
+from humanise.motion.types import Motion
+
+CONTACT_HEIGHT = 0.02  # metres above the floor that count as touching it
+_BATCH = 256
+
+
+@dataclasses.dataclass
+class PosedMotion:
+    joints: np.ndarray  # [T, 22, 3]
+    vertices: np.ndarray  # [T, V, 3] (empty for lod="markers")
+
+
+def pose(motion: Motion, model: BodyModel, lod: LevelOfDetail = "proxy") -> PosedMotion:
+    """Joints and vertices of every frame (float64 numpy)."""
+    betas = torch.as_tensor(motion.betas, dtype=model.dtype, device=model.device)[None]
+    joints, vertices = [], []
+    with torch.no_grad():
+        for start in range(0, motion.num_frames, _BATCH):
+            sl = slice(start, start + _BATCH)
+
+            def t(x: np.ndarray) -> torch.Tensor:
+                return torch.as_tensor(x[sl], dtype=model.dtype, device=model.device)
+
+            out = model.forward(t(motion.trans), t(motion.global_orient), t(motion.body_pose),
+                                betas, lod=lod)
+            joints.append(out.joints.cpu().double().numpy())
+            vertices.append(out.vertices.cpu().double().numpy())
+    return PosedMotion(np.concatenate(joints), np.concatenate(vertices))
+
+
+def rest_pelvis(model: BodyModel, betas: np.ndarray) -> np.ndarray:
+    b = torch.as_tensor(betas, dtype=model.dtype, device=model.device)[None]
+    return model.rest_joints(b)[0, 0].detach().cpu().double().numpy()
+
+
+def stances(in_contact: np.ndarray) -> list[tuple[int, int]]:
+    """Runs ``[start, stop)`` of consecutive True frames."""
+    padded = np.concatenate([[False], in_contact, [False]]).astype(np.int8)
+    edges = np.diff(padded)
+    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True))
+
+
+def foot_skating(vertices: np.ndarray, foot: np.ndarray,
+                 contact_height: float = CONTACT_HEIGHT) -> list[float]:
+    """Skating (metres) of each stance of one foot; ``foot`` masks its vertices."""
+    v = vertices[:, foot]
+    contact = v[..., 2] < contact_height
+    result = []
+    for start, stop in stances(contact.any(axis=1)):
+        path = 0.0
+        for t in range(start, stop - 1):
+            both = contact[t] & contact[t + 1]
+            if both.any():
+                step = np.linalg.norm(v[t + 1, both, :2] - v[t, both, :2], axis=-1)
+                path += float(np.median(step))
+        result.append(path)
+    return result
+
+
+def measure(motion: Motion, model: BodyModel) -> dict[str, Any]:
+    """The figures ``humanise motion info`` prints (see the module docstring)."""
+    posed = pose(motion, model, "proxy")
+    reg = regions(model, "proxy")
+    pelvis = posed.joints[:, joint_index("pelvis")]
+    skating = (foot_skating(posed.vertices, reg.left_foot)
+               + foot_skating(posed.vertices, reg.right_foot))
+    feet_z = posed.vertices[:, reg.feet, 2]
+    steps = np.linalg.norm(np.diff(pelvis, axis=0), axis=-1)
+    return {
+        "fps": float(motion.fps),
+        "frames": motion.num_frames,
+        "duration_s": round(motion.duration, 4),
+        "action": motion.action,
+        "pelvis_height_m": float(np.median(pelvis[:, 2])),
+        "displacement_m": float(np.linalg.norm(pelvis[-1, :2] - pelvis[0, :2])),
+        "foot_skating_m": float(max(skating, default=0.0)),
+        "foot_skating_mean_m": float(np.mean(skating)) if skating else 0.0,
+        "stances": len(skating),
+        "min_foot_height_m": float(feet_z.min()),
+        "max_pelvis_step_m": float(steps.max(initial=0.0)),
+    }
