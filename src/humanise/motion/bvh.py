@@ -19,9 +19,8 @@ import re
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
-
 import torch
+from scipy.spatial.transform import Rotation
 
 from humanise.body.skeleton import JOINT_NAMES, joint_index
 from humanise.body.types import BodyModel

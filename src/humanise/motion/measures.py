@@ -40,7 +40,7 @@ def pose(motion: Motion, model: BodyModel, lod: LevelOfDetail = "proxy") -> Pose
         for start in range(0, motion.num_frames, _BATCH):
             sl = slice(start, start + _BATCH)
 
-            def t(x: np.ndarray) -> torch.Tensor:
+            def t(x: np.ndarray, sl: slice = sl) -> torch.Tensor:
                 return torch.as_tensor(x[sl], dtype=model.dtype, device=model.device)
 
             out = model.forward(t(motion.trans), t(motion.global_orient), t(motion.body_pose),
@@ -68,7 +68,7 @@ def foot_skating(vertices: np.ndarray, foot: np.ndarray,
     v = vertices[:, foot]
     contact = v[..., 2] < contact_height
     result = []
-    for start, stop in stances(contact.any(axis=1)):
+    for start, stop in stances(np.asarray(contact.any(axis=1))):
         path = 0.0
         for t in range(start, stop - 1):
             both = contact[t] & contact[t + 1]
