@@ -53,9 +53,9 @@ def _regions_cached(model: BodyModel, lod: LevelOfDetail) -> BodyRegions:
     right = feet & (v[:, 0] <= 0)
     hip_half_width = abs(hip[0]) + 0.08
     torso = np.abs(v[:, 0]) < hip_half_width
-    # seat: buttocks and the upper backs of the thighs (behind the hip joints)
-    seat = (torso & (v[:, 2] > hip[2] - 0.2) & (v[:, 2] < pelvis[2] + 0.05)
-            & (v[:, 1] > hip[1] - 0.02))
+    # seat: the buttocks and the tops of the backs of the thighs, behind the hip joints
+    seat = (torso & (v[:, 2] > hip[2] - 0.12) & (v[:, 2] < pelvis[2] + 0.05)
+            & (v[:, 1] > hip[1]))
     # back: behind the spine from the pelvis up to the shoulders
     back = (torso & (v[:, 2] > pelvis[2] - 0.05) & (v[:, 2] < spine3[2] + 0.15)
             & (v[:, 1] > spine3[1] + 0.02))

@@ -1,0 +1,79 @@
+"""Inputs of the viewer and the renders: scene specs, motion files, per-point weights.
+
+Each reader raises ``UserError`` (one line naming the file and the problem) for bad input.
+"""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import numpy as np
+from jaxtyping import Float
+
+from humanise.errors import UserError
+from humanise.motion.types import Motion
+from humanise.scene.types import Scene
+
+PROCEDURAL_PREFIX = "procedural:"
+
+
+def load_scene_spec(spec: str | Path, points_per_m2: float | None = None) -> Scene:
+    """A scene from a path (ScanNet folder, .glb/.gltf, .npz) or ``procedural:SEED``.
+
+    ``points_per_m2`` sets the sampling density of a procedural scene (default: the
+    generator's own).
+    """
+    text = str(spec)
+    if text.startswith(PROCEDURAL_PREFIX):
+        from humanise.scene import procedural
+
+        seed_text = text[len(PROCEDURAL_PREFIX):]
+        try:
+            seed = int(seed_text)
+        except ValueError:
+            raise UserError(f"bad scene {text!r}: expected procedural:SEED with an integer "
+                            "seed") from None
+        if points_per_m2 is None:
+            return procedural(seed)
+        return procedural(seed, points_per_m2=points_per_m2)
+    from humanise.scene import load
+
+    return load(Path(text))
+
+
+def load_motion_files(paths: list[Path]) -> list[tuple[str, Motion]]:
+    """Every sample of every motion file, named ``file`` (one sample) or ``file[k]``."""
+    from humanise.motion import load_motions
+
+    named = []
+    for path in paths:
+        motions = load_motions(path)
+        for k, motion in enumerate(motions):
+            named.append((path.stem if len(motions) == 1 else f"{path.stem}[{k}]", motion))
+    return named
+
+
+def load_weights(path: str | Path, num_points: int) -> Float[np.ndarray, " N"]:
+    """Per-point weights from a ``.npy`` file holding ``[N]`` (or ``[N, 1]``) finite floats,
+    one per scene point."""
+    path = Path(path)
+    if path.suffix.lower() != ".npy":
+        raise UserError("attention weights must be a .npy file", path)
+    if not path.is_file():
+        raise UserError("no such file", path)
+    try:
+        weights = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, zipfile.BadZipFile) as err:
+        raise UserError(f"not a readable .npy file ({err})", path) from None
+    if weights.ndim == 2 and weights.shape[1] == 1:
+        weights = weights[:, 0]
+    if weights.ndim != 1 or not np.issubdtype(weights.dtype, np.number):
+        raise UserError(f"expected an [N] array of numbers, got shape {weights.shape} "
+                        f"of {weights.dtype}", path)
+    if len(weights) != num_points:
+        raise UserError(f"{len(weights)} weights for a scene of {num_points} points", path)
+    weights = weights.astype(np.float64)
+    if not np.isfinite(weights).all():
+        raise UserError("weights contain non-finite values", path)
+    return weights

@@ -1,0 +1,257 @@
+"""The interactive viewer: a viser server that shows scenes and motions in the browser.
+
+``ViewerApp`` holds the server and the state the panels share: the scene, the motions shown
+(``Track``), the current frame, the objects to highlight and a caption. Panels
+(``humanise.viz.panels``) are small objects with a ``build(app)`` method that adds their GUI
+controls and scene nodes and subscribes to the app's signals (``scene_changed``,
+``motions_changed``, ``frame_changed``, ``highlight_changed``, ``caption_changed``). A new
+panel (for instance one that generates motions from a sentence with a trained model) is one
+more object passed to ``ViewerApp(..., panels=[...])`` or ``app.add_panel``; it changes what
+is shown through ``set_scene``, ``set_motions``, ``set_highlight`` and ``set_caption``.
+
+The server binds to 127.0.0.1 unless told otherwise.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import threading
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any, Protocol
+
+import numpy as np
+from jaxtyping import Float, Int
+
+from humanise.body.types import BodyModel, LevelOfDetail
+from humanise.motion.types import Motion
+from humanise.scene.types import Scene
+from humanise.viz import colors as palette
+
+if TYPE_CHECKING:
+    import viser
+
+log = logging.getLogger(__name__)
+
+DEFAULT_HOST = "127.0.0.1"
+DEFAULT_PORT = 8080
+
+
+class Panel(Protocol):
+    """A part of the viewer's GUI: ``build`` adds its controls (under ``app.gui``) and scene
+    nodes (under ``app.server.scene``) and connects to the app's signals."""
+
+    def build(self, app: ViewerApp) -> None: ...
+
+
+class Signal:
+    """A list of callbacks, called in order by ``emit``."""
+
+    def __init__(self) -> None:
+        self._slots: list[Callable[[], None]] = []
+
+    def connect(self, slot: Callable[[], None]) -> Callable[[], None]:
+        self._slots.append(slot)
+        return slot
+
+    def emit(self) -> None:
+        for slot in list(self._slots):
+            slot()
+
+
+@dataclasses.dataclass
+class Track:
+    """One motion as the viewer shows it.
+
+    Attributes:
+        name: shown in the GUI (file stem, ``file[k]`` for sample k, or a sample id).
+        motion: the clip, in the scene's frame.
+        vertices: ``[T, V, 3]`` float32 posed mesh vertices of every frame.
+        faces: ``[F, 3]`` faces of that mesh.
+        color: RGB of the body.
+    """
+
+    name: str
+    motion: Motion
+    vertices: Float[np.ndarray, "T V 3"]
+    faces: Int[np.ndarray, "F 3"]
+    color: tuple[int, int, int]
+
+    @property
+    def num_frames(self) -> int:
+        return int(self.vertices.shape[0])
+
+
+@dataclasses.dataclass(frozen=True)
+class Highlight:
+    """Objects of the scene to mark: the target of a sentence and its anchors."""
+
+    target_id: int | None = None
+    anchor_ids: tuple[int, ...] = ()
+    relation: str | None = None
+
+
+class ViewerApp:
+    """The viewer: a viser server, the shared state and the panels that show it.
+
+    Args:
+        server: the viser server (``make_server`` binds one to 127.0.0.1).
+        panels: the panels, built in order by ``build``.
+        lod: body mesh shown: ``full`` or ``proxy``.
+        model_loader: body model of a backend name (default ``humanise.body.load``).
+    """
+
+    def __init__(self, server: viser.ViserServer, panels: Sequence[Panel] = (),
+                 lod: LevelOfDetail = "full",
+                 model_loader: Callable[[str], BodyModel] | None = None) -> None:
+        self.server = server
+        self.lod = lod
+        self.panels: list[Panel] = list(panels)
+        self._model_loader = model_loader
+        self._built = False
+        self.lock = threading.RLock()
+        self.scene: Scene | None = None
+        self.tracks: list[Track] = []
+        self.frame = 0
+        self.highlight = Highlight()
+        self.caption = ""
+        self.scene_changed = Signal()
+        self.motions_changed = Signal()
+        self.frame_changed = Signal()
+        self.highlight_changed = Signal()
+        self.caption_changed = Signal()
+        self.stopping = threading.Event()
+
+    @property
+    def gui(self) -> Any:
+        return self.server.gui
+
+    def build(self) -> ViewerApp:
+        """Build every panel (once), then show the current state."""
+        if not self._built:
+            self._built = True
+            for panel in self.panels:
+                panel.build(self)
+            self.scene_changed.emit()
+            self.motions_changed.emit()
+            self.highlight_changed.emit()
+            self.caption_changed.emit()
+        return self
+
+    def add_panel(self, panel: Panel) -> Panel:
+        self.panels.append(panel)
+        if self._built:
+            panel.build(self)
+        return panel
+
+    # -- state --------------------------------------------------------------------------
+
+    def model(self, backend: str) -> BodyModel:
+        if self._model_loader is not None:
+            return self._model_loader(backend)
+        from humanise import body
+
+        return body.load(backend)
+
+    def set_scene(self, scene: Scene | None) -> None:
+        with self.lock:
+            self.scene = scene
+        if self._built:
+            self.scene_changed.emit()
+
+    def set_motions(self, motions: Sequence[tuple[str, Motion]]) -> None:
+        """Show these motions (name, clip) together, posed through their body model; clips
+        at another frame rate than the first are resampled to it."""
+        from humanise.motion.measures import pose
+        from humanise.motion.resample import resample
+
+        tracks = []
+        fps = motions[0][1].fps if motions else None
+        for k, (name, motion) in enumerate(motions):
+            if fps is not None and abs(motion.fps - fps) > 1e-9:
+                motion = resample(motion, fps)
+            model = self.model(motion.body_backend)
+            vertices = pose(motion, model, self.lod).vertices.astype(np.float32)
+            faces = model.proxy_faces if self.lod == "proxy" else model.faces
+            tracks.append(Track(name, motion, vertices, np.asarray(faces, dtype=np.int64),
+                                palette.body_color(k)))
+        with self.lock:
+            self.tracks = tracks
+            self.frame = 0
+        if self._built:
+            self.motions_changed.emit()
+            self.frame_changed.emit()
+
+    @property
+    def num_frames(self) -> int:
+        """Frames of the longest track (0 without motions)."""
+        return max((t.num_frames for t in self.tracks), default=0)
+
+    @property
+    def fps(self) -> float:
+        return self.tracks[0].motion.fps if self.tracks else 30.0
+
+    def set_frame(self, frame: int) -> None:
+        """Show frame ``frame`` (clamped to the clip); shorter tracks hold their last pose."""
+        with self.lock:
+            frame = int(np.clip(frame, 0, max(self.num_frames - 1, 0)))
+            if frame == self.frame:
+                return
+            self.frame = frame
+        self.frame_changed.emit()
+
+    def step(self, frames: int = 1) -> int:
+        """Advance by ``frames`` (wrapping round at the end); returns the new frame."""
+        with self.lock:
+            total = self.num_frames
+            if total == 0:
+                return 0
+            target = (self.frame + frames) % total
+        self.set_frame(target)
+        return self.frame
+
+    def set_highlight(self, highlight: Highlight) -> None:
+        with self.lock:
+            self.highlight = highlight
+        if self._built:
+            self.highlight_changed.emit()
+
+    def set_caption(self, text: str) -> None:
+        with self.lock:
+            self.caption = text
+        if self._built:
+            self.caption_changed.emit()
+
+    def stop(self) -> None:
+        """Stop playback threads and the server."""
+        self.stopping.set()
+        self.server.stop()
+
+
+def make_server(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,
+                label: str = "humanise") -> viser.ViserServer:
+    """A viser server on ``host:port`` (the next free port if that one is taken)."""
+    try:
+        import viser
+    except ImportError as err:  # pragma: no cover - viser is a dependency
+        raise ImportError("the viewer needs viser: pip install 'viser==1.1.1'") from err
+    server = viser.ViserServer(host=host, port=port, label=label, verbose=False)
+    server.scene.set_up_direction("+z")
+    return server
+
+
+def default_panels(browser: Any = None, extra_motions: Sequence[tuple[str, Motion]] = ()
+                   ) -> list[Panel]:
+    """The standard panels: scene, highlights, caption, timeline, and dataset browsing when
+    ``browser`` (a ``humanise.viz.browse.DatasetBrowser``) is given."""
+    from humanise.viz import panels
+
+    result: list[Panel] = [panels.ScenePanel(), panels.HighlightPanel(),
+                           panels.CaptionPanel(), panels.TimelinePanel()]
+    if browser is not None:
+        result.append(panels.DatasetPanel(browser, extra_motions=extra_motions))
+    return result
+
+
+def url(server: viser.ViserServer) -> str:
+    return f"http://{server.get_host()}:{server.get_port()}"
