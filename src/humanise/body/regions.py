@@ -8,7 +8,6 @@ pose's geometry (heights relative to the joints), so they need no per-backend ve
 from __future__ import annotations
 
 import dataclasses
-import functools
 
 import numpy as np
 import torch
@@ -30,13 +29,18 @@ class BodyRegions:
         return self.left_foot | self.right_foot
 
 
+_CACHE: dict[tuple[int, str], tuple[BodyModel, BodyRegions]] = {}
+
+
 def regions(model: BodyModel, lod: LevelOfDetail = "proxy") -> BodyRegions:
     """Region masks over ``lod``'s vertices for the model's default shape (cached)."""
-    return _regions_cached(model, lod)
+    key = (id(model), lod)
+    if key not in _CACHE or _CACHE[key][0] is not model:
+        _CACHE[key] = (model, _find_regions(model, lod))
+    return _CACHE[key][1]
 
 
-@functools.lru_cache(maxsize=8)
-def _regions_cached(model: BodyModel, lod: LevelOfDetail) -> BodyRegions:
+def _find_regions(model: BodyModel, lod: LevelOfDetail) -> BodyRegions:
     zeros = torch.zeros(1, 3, dtype=model.dtype, device=model.device)
     with torch.no_grad():
         out = model.forward(zeros, zeros, torch.zeros(1, 21, 3, dtype=model.dtype,

@@ -64,6 +64,11 @@ class DatasetBrowser:
         return sorted({split for _, split, _ in self._meta})
 
     @property
+    def sample_ids(self) -> list[str]:
+        """Ids of every sample, in dataset order (filters ignored)."""
+        return [m[0] for m in self._meta]
+
+    @property
     def indices(self) -> list[int]:
         """Dataset indices of the samples that pass the filters, in dataset order."""
         return list(self._indices)
@@ -111,7 +116,7 @@ class DatasetBrowser:
 
     def goto(self, sample_id: str) -> Mapping[str, Any]:
         """Move to the sample ``sample_id``, clearing the filters if they hide it."""
-        ids = [m[0] for m in self._meta]
+        ids = self.sample_ids
         if sample_id not in ids:
             raise KeyError(sample_id)
         index = ids.index(sample_id)

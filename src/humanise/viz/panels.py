@@ -98,10 +98,10 @@ class ScenePanel:
         low, high = scene.points.min(0), scene.points.max(0)
         center = (low + high) / 2
         camera = self.app.server.initial_camera
-        camera.look_at = (float(center[0]), float(center[1]), 0.5)
-        camera.position = (float(center[0] - 0.2 * (high[0] - low[0])),
-                           float(low[1] - 0.6 * (high[1] - low[1])),
-                           float(high[2] + 2.0))
+        extent = float(max(high[0] - low[0], high[1] - low[1]))
+        camera.look_at = (float(center[0]), float(center[1]), float(low[2]))
+        camera.position = (float(center[0]), float(center[1] - 0.45 * (high[1] - low[1])),
+                           float(high[2] + 0.9 * extent))  # above and behind the -y wall
         self._draw_boxes()
 
     def _recolor(self) -> None:

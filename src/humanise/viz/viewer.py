@@ -14,7 +14,9 @@ The server binds to 127.0.0.1 unless told otherwise.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import io
 import logging
 import threading
 from collections.abc import Callable, Sequence
@@ -230,26 +232,32 @@ class ViewerApp:
 
 def make_server(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,
                 label: str = "humanise") -> viser.ViserServer:
-    """A viser server on ``host:port`` (the next free port if that one is taken)."""
+    """A viser server on ``host:port`` (the next free port if that one is taken; ``url``
+    tells which)."""
     try:
         import viser
     except ImportError as err:  # pragma: no cover - viser is a dependency
         raise ImportError("the viewer needs viser: pip install 'viser==1.1.1'") from err
-    server = viser.ViserServer(host=host, port=port, label=label, verbose=False)
+    with contextlib.redirect_stdout(io.StringIO()):  # viser prints a banner; we log the URL
+        server = viser.ViserServer(host=host, port=port, label=label, verbose=False)
     server.scene.set_up_direction("+z")
+    # The share button would tunnel the viewer through viser's public relay: off here.
+    server.gui.configure_theme(show_share_button=False)
     return server
 
 
-def default_panels(browser: Any = None, extra_motions: Sequence[tuple[str, Motion]] = ()
-                   ) -> list[Panel]:
+def default_panels(browser: Any = None, extra_motions: Sequence[tuple[str, Motion]] = (),
+                   start: str | None = None) -> list[Panel]:
     """The standard panels: scene, highlights, caption, timeline, and dataset browsing when
-    ``browser`` (a ``humanise.viz.browse.DatasetBrowser``) is given."""
+    ``browser`` (a ``humanise.viz.browse.DatasetBrowser``) is given, starting at sample
+    ``start`` (default: the first), with ``extra_motions`` shown beside every sample."""
     from humanise.viz import panels
 
     result: list[Panel] = [panels.ScenePanel(), panels.HighlightPanel(),
                            panels.CaptionPanel(), panels.TimelinePanel()]
     if browser is not None:
-        result.append(panels.DatasetPanel(browser, extra_motions=extra_motions))
+        result.append(panels.DatasetPanel(browser, extra_motions=extra_motions,
+                                           start=start))
     return result
 
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from humanise.body.types import BodyModel
 from humanise.motion.procedural.contact import settle
+from humanise.motion.procedural.lie import plan_lie_down
 from humanise.motion.procedural.rig import PosePlan, Rig, assemble
 from humanise.motion.procedural.sit import plan_sit, plan_stand_up
 from humanise.motion.procedural.style import StyleSampler, sample_betas
@@ -23,7 +24,8 @@ from humanise.motion.procedural.walk import plan_walk
 from humanise.motion.types import DEFAULT_FPS, Motion
 
 Planner = Callable[[Rig, StyleSampler, float], tuple[PosePlan, dict[str, Any]]]
-GENERATORS: dict[str, Planner] = {"walk": plan_walk, "sit": plan_sit, "stand_up": plan_stand_up}
+GENERATORS: dict[str, Planner] = {"walk": plan_walk, "sit": plan_sit, "stand_up": plan_stand_up,
+                                  "lie_down": plan_lie_down}
 
 
 def procedural(action: str, seed: int, *, model: BodyModel | None = None,

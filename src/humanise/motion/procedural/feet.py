@@ -127,12 +127,13 @@ def foot_track(geom: FootGeometry, times: np.ndarray, start: Placement,
         # landing, so the toes clear the floor at once and the heel comes straight down
         h = smoothstep((u - 0.12) / 0.78)[:, None]
         ankle_sel = a0 + (a1 - a0) * h
-        ankle_sel[:, 2] = (a0[0, 2] + (a1[0, 2] - a0[0, 2]) * smoothstep(u)
+        ankle_sel[:, 2] = (a0[0, 2] + (a1[0, 2] - a0[0, 2]) * smoothstep((u - 0.3) / 0.7)
                            + step.lift_height * np.sin(np.pi * u) ** 0.8)
         turn = np.angle(np.exp(1j * (step.target.heading - origin.heading)))
         hd = origin.heading + turn * smoothstep(u)
-        p = p_lift + (p_land - p_lift) * smoothstep(u)
+        # the ankle returns to neutral by mid-swing, then prepares the heel strike
+        p = p_lift * (1.0 - smoothstep(u / 0.55)) + p_land * smoothstep((u - 0.45) / 0.55)
         ankle[sel] = ankle_sel
         rotation[sel] = heading_rotation(hd) @ rot_x(-p)
-        toe_bend[sel] = p_lift * (1.0 - smoothstep(u / 0.7))
+        toe_bend[sel] = p_lift * (1.0 - smoothstep((u - 0.1) / 0.6))
     return FootTrack(ankle=ankle, rotation=rotation, toe_bend=toe_bend, planted=planted)

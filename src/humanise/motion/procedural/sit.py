@@ -23,6 +23,9 @@ from humanise.motion.procedural.upper_body import arm_directions, neck_head, spi
 
 SEAT_OFFSET_GUESS = 0.1  # pelvis joint above the seat surface before contact correction
 FACING = -np.pi / 2  # the clip faces -y
+# standing pelvis below full leg reach: near full extension 3 mm already bends the knees
+# about 8 degrees (the hip-ankle distance changes with the cosine of the knee angle)
+STANDING_DROP = 0.003
 
 
 @dataclasses.dataclass
@@ -102,17 +105,17 @@ def _upper_body(times: np.ndarray, trunk: np.ndarray, pelvis_pitch: np.ndarray,
 
 
 def _stand_z(rig: Rig) -> float:
-    return rig.standing_pelvis_height - 0.012
+    return rig.standing_pelvis_height - STANDING_DROP
 
 
 def plan_sit(rig: Rig, style: StyleSampler, fps: float) -> tuple[PosePlan, dict]:
     geo, p = _sit_common(style, rig)
     approach = style.uniform("approach_m", 0.0, 0.3)
     approach = approach if approach > 0.05 else 0.0
-    step_time = style.uniform("approach_step_s", 0.45, 0.6)
+    step_time = style.uniform("approach_step_s", 0.4, 0.55)
     pause = style.uniform("start_pause_s", 0.1, 0.3)
-    duration = style.uniform("sit_duration_s", 1.5, 2.4)
-    settle = style.uniform("settle_s", 0.2, 0.4)
+    duration = style.uniform("sit_duration_s", 1.5, 2.2)
+    settle = style.uniform("settle_s", 0.15, 0.3)
     first = style.choice("first_foot", ("left", "right"))
     lift = style.uniform("foot_lift_m", 0.03, 0.05)
     step_times = [(pause, pause + 0.75 * step_time),

@@ -116,7 +116,7 @@ def plan_walk(rig: Rig, style: StyleSampler, fps: float) -> tuple[PosePlan, dict
         side = sides[k]
         half = (stand_width if k == steps - 1 else width) / 2.0
         target = path.offset(np.array(arc[k]), sign[side] * half)
-        heading = float(path.heading(arc[k])) + sign[side] * toe_out
+        heading = float(path.heading(np.array(arc[k]))) + sign[side] * toe_out
         closing = k == steps - 1
         plans[side].append(Step(
             t_lift=t_lift[k], t_land=t_land[k], target=Placement(target, heading),
@@ -172,7 +172,7 @@ def plan_walk(rig: Rig, style: StyleSampler, fps: float) -> tuple[PosePlan, dict
     tilt = 0.5 * lean * moving
     pelvis_rot = heading_rotation(heading) @ rot_z(pelvis_yaw) @ rot_y(pelvis_list) @ rot_x(tilt)
 
-    z = np.full(frames, rig.standing_pelvis_height - 0.012)
+    z = np.full(frames, rig.standing_pelvis_height - 0.005)
     pelvis = np.concatenate([ground, z[:, None]], axis=-1)
     twist = -(1.0 + counter) * pelvis_yaw
     spine = spine_locals(flexion=0.5 * lean * moving, lateral=-0.8 * pelvis_list, twist=twist)

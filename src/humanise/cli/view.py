@@ -1,0 +1,80 @@
+"""``humanise view``: the interactive viewer in the browser (viser)."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import threading
+from pathlib import Path
+
+from humanise.errors import UserError
+
+log = logging.getLogger("humanise.cli.view")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "view", help="show scenes, motions and dataset samples in the browser",
+        description="Start a viewer (viser) in the browser: the scene's points (own colours "
+                    "or by class), target and anchor objects, the bodies of one or more "
+                    "motions with a timeline and a ghost trail, and a dataset's samples with "
+                    "their sentences (next/previous, filters by action and split). Binds to "
+                    "127.0.0.1 unless --host says otherwise; Ctrl-C stops it.")
+    parser.add_argument("--scene", metavar="S",
+                        help="ScanNet folder, .glb/.gltf, .npz, or procedural:SEED")
+    parser.add_argument("--motion", type=Path, nargs="+", action="extend", default=[],
+                        metavar="M.npz",
+                        help="motion files (all samples of K-sample files are shown)")
+    parser.add_argument("--data", type=Path, metavar="DIR",
+                        help="a dataset folder to browse (its samples bring their scenes)")
+    parser.add_argument("--sample", metavar="ID", help="dataset sample id to start at")
+    parser.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    parser.add_argument("--port", type=int, default=8080,
+                        help="port (default 8080; the next free one if taken)")
+    parser.add_argument("--mesh", choices=("full", "proxy"), default="full",
+                        help="body mesh: full (default) or the low-resolution proxy")
+    parser.set_defaults(handler=run_view)
+
+
+def build_app(args: argparse.Namespace, server=None):
+    """The viewer for the parsed arguments (not started); ``UserError`` for bad input."""
+    from humanise.viz.sources import load_motion_files, load_scene_spec
+    from humanise.viz.viewer import ViewerApp, default_panels, make_server
+
+    if args.sample is not None and args.data is None:
+        raise UserError("--sample needs --data")
+    if args.data is not None and args.scene is not None:
+        raise UserError("--scene and --data both give a scene: pass one of them")
+    motions = load_motion_files(list(args.motion))
+    scene = load_scene_spec(args.scene) if args.scene is not None else None
+    browser = None
+    if args.data is not None:
+        if not args.data.is_dir():
+            raise UserError("dataset folder not found", args.data)
+        from humanise.data import open_dataset  # type: ignore[attr-defined]
+        from humanise.viz.browse import DatasetBrowser
+
+        browser = DatasetBrowser(open_dataset(args.data))
+        if len(browser) == 0:
+            raise UserError("the dataset has no samples", args.data)
+        if args.sample is not None and args.sample not in browser.sample_ids:
+            raise UserError(f"no sample {args.sample!r} in the dataset", args.data)
+    server = server or make_server(args.host, args.port)
+    panels = default_panels(browser, extra_motions=motions, start=args.sample)
+    app = ViewerApp(server, panels, lod=args.mesh)
+    if browser is None:
+        app.set_scene(scene)
+        app.set_motions(motions)
+    return app.build()
+
+
+def run_view(args: argparse.Namespace) -> int:
+    from humanise.viz.viewer import url
+
+    app = build_app(args)
+    log.info("viewer at %s (Ctrl-C to stop)", url(app.server))
+    try:
+        threading.Event().wait()
+    finally:
+        app.stop()
+    return 0
