@@ -41,6 +41,10 @@ PARENTS: tuple[int, ...] = (
 NUM_JOINTS = len(JOINT_NAMES)
 NUM_BODY_JOINTS = NUM_JOINTS - 1  # the joints that body_pose rotates (all but the pelvis)
 
+# y-up frames (SMPL/SMPL-X model files, BVH files) to the canonical z-up frame: a quarter
+# turn about x, so x -> x, y -> z, z -> -y (a y-up body facing +z ends up facing -y).
+Y_UP_TO_Z_UP = ((1.0, 0.0, 0.0), (0.0, 0.0, -1.0), (0.0, 1.0, 0.0))
+
 # The facing direction of the rest pose in the body frame (see the module docstring).
 FORWARD_AXIS = (0.0, -1.0, 0.0)
 UP_AXIS = (0.0, 0.0, 1.0)

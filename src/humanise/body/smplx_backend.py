@@ -24,6 +24,7 @@ import torch
 from jaxtyping import Float
 from torch import Tensor
 
+from humanise.body import skeleton
 from humanise.body.kinematics import forward_kinematics, linear_blend_skinning, skinning_transforms
 from humanise.body.skeleton import JOINT_NAMES, NUM_JOINTS, PARENTS
 from humanise.body.types import BodyOutput, LevelOfDetail
@@ -34,8 +35,7 @@ from humanise.geometry.sampling import farthest_point_sampling
 ENV_VAR = "HUMANISE_SMPLX_DIR"
 NUM_MARKERS = 67
 NUM_PROXY_VERTICES = 1024
-# x -> x, y -> z, z -> -y
-Y_UP_TO_Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+Y_UP_TO_Z_UP = np.array(skeleton.Y_UP_TO_Z_UP)
 _REQUIRED_KEYS = ("v_template", "f", "shapedirs", "posedirs", "J_regressor", "weights",
                   "kintree_table")
 

@@ -1,9 +1,62 @@
 """Motion clips on the canonical skeleton: the Motion type, its file format, importers
 (BVH, AMASS, BABEL), resampling, retargeting, measures and the procedural library."""
 
-from humanise.motion.io import load_motion, load_motions, save_motion, save_motions
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from humanise.motion.io import (
+    is_humanise_motion,
+    load_motion,
+    load_motions,
+    save_motion,
+    save_motions,
+)
 from humanise.motion.resample import resample
 from humanise.motion.types import ACTIONS, ANCHOR_FRAME, DEFAULT_FPS, Motion
 
-__all__ = ["ACTIONS", "ANCHOR_FRAME", "DEFAULT_FPS", "Motion", "load_motion", "load_motions",
-           "resample", "save_motion", "save_motions"]
+if TYPE_CHECKING:
+    from humanise.body.types import BodyModel
+
+__all__ = ["ACTIONS", "ANCHOR_FRAME", "DEFAULT_FPS", "Motion", "load", "load_motion",
+           "load_motions", "procedural", "resample", "save_motion", "save_motions"]
+
+
+def procedural(action: str, seed: int, **kwargs: object) -> Motion:
+    """A procedural clip (see ``humanise.motion.procedural.procedural``)."""
+    from humanise.motion.procedural import procedural as make
+
+    return make(action, seed, **kwargs)  # type: ignore[arg-type]
+
+
+def load(path: str | Path, model: BodyModel | None = None, *, action: str | None = None,
+         scale: float | None = None) -> Motion:
+    """Any supported motion file as a Motion at 30 fps on ``model`` (default: anny).
+
+    ``.bvh``: BVH import; ``.npz`` in the project's format: read as is; other ``.npz``:
+    AMASS import. ``action`` labels imported clips; ``scale`` converts BVH units to metres.
+    """
+    from humanise.errors import UserError
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".npz" and is_humanise_motion(path):
+        motion = load_motion(path)
+        if action is not None:
+            motion.action = action
+        return motion
+    if suffix not in (".bvh", ".npz"):
+        raise UserError("unknown motion format: expected .bvh or .npz (humanise or AMASS)",
+                        path)
+    if model is None:
+        from humanise import body
+
+        model = body.load("anny")
+    if suffix == ".bvh":
+        from humanise.motion.bvh import import_bvh
+
+        return import_bvh(path, model, scale=scale, action=action)
+    from humanise.motion.amass import import_amass
+
+    return import_amass(path, model, action=action)

@@ -22,16 +22,17 @@ import numpy as np
 import torch
 from scipy.spatial.transform import Rotation
 
+from humanise.body import skeleton
 from humanise.body.skeleton import JOINT_NAMES, joint_index
 from humanise.body.types import BodyModel
 from humanise.errors import UserError
+from humanise.motion.footlock import lock_feet
 from humanise.motion.grounding import ground_on_floor
 from humanise.motion.resample import resample
 from humanise.motion.retarget import retarget
 from humanise.motion.types import DEFAULT_FPS, Motion
 
-# y-up (BVH, SMPL) to the canonical z-up frame: a quarter turn about x (y -> z, z -> -y).
-Y_UP_TO_Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+Y_UP_TO_Z_UP = np.array(skeleton.Y_UP_TO_Z_UP)  # BVH files are y-up
 
 _AXES = {"xrotation": "X", "yrotation": "Y", "zrotation": "Z"}
 _POSITIONS = {"xposition": 0, "yposition": 1, "zposition": 2}
@@ -328,4 +329,4 @@ def import_bvh(path: str | Path, model: BodyModel, *, betas: np.ndarray | None =
                       source={"format": "bvh", "file": Path(path).name, "scale": scale,
                               "source_fps": clip.fps, "dropped_tpose_frame": bool(start),
                               "source_frames": int(clip.values.shape[0])})
-    return ground_on_floor(resample(motion, fps), model)
+    return lock_feet(ground_on_floor(resample(motion, fps), model), model)

@@ -15,9 +15,10 @@ from typing import Any
 import numpy as np
 
 from humanise.body.types import BodyModel
+from humanise.motion.ik import Rig
 from humanise.motion.procedural.contact import settle
 from humanise.motion.procedural.lie import plan_lie_down
-from humanise.motion.procedural.rig import PosePlan, Rig, assemble
+from humanise.motion.procedural.rig import PosePlan, assemble
 from humanise.motion.procedural.sit import plan_sit, plan_stand_up
 from humanise.motion.procedural.style import StyleSampler, sample_betas
 from humanise.motion.procedural.walk import plan_walk

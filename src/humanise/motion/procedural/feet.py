@@ -3,8 +3,7 @@ its heel after landing (heel rocker) and over the ball of the foot before liftin
 off, toes staying flat), then swings to the next placement.
 
 A foot placement is its *origin* on the floor (the point under the ankle at sole level)
-and a yaw; ``FootGeometry`` holds, relative to the origin in the rest frame, the ankle
-joint, the heel pivot (back of the sole) and the toe joint (the ball pivot).
+and a heading; ``humanise.motion.ik.FootGeometry`` holds the pivots relative to it.
 """
 
 from __future__ import annotations
@@ -13,15 +12,8 @@ import dataclasses
 
 import numpy as np
 
+from humanise.motion.ik import FootGeometry
 from humanise.motion.procedural.curves import heading_rotation, rot_x, smoothstep
-
-
-@dataclasses.dataclass(frozen=True)
-class FootGeometry:
-    ankle: np.ndarray  # [3] ankle joint - origin, rest frame
-    heel: np.ndarray  # [3] heel pivot - origin
-    toe: np.ndarray  # [3] toe joint - origin
-    origin_rest: np.ndarray  # [3] the origin in the rest frame
 
 
 @dataclasses.dataclass(frozen=True)

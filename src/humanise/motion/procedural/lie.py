@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from humanise.motion.ik import Rig
 from humanise.motion.procedural.contact import ContactTarget
 from humanise.motion.procedural.curves import (
     bump,
@@ -22,7 +23,7 @@ from humanise.motion.procedural.curves import (
     rot_x,
     slerp_matrices,
 )
-from humanise.motion.procedural.rig import LegPlan, PosePlan, Rig
+from humanise.motion.procedural.rig import LegPlan, PosePlan
 from humanise.motion.procedural.sit import FACING, _feet, _stand_z, seated_geometry
 from humanise.motion.procedural.style import StyleSampler
 from humanise.motion.procedural.upper_body import arm_directions, neck_head, spine_locals

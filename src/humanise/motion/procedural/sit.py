@@ -14,10 +14,11 @@ import dataclasses
 
 import numpy as np
 
+from humanise.motion.ik import Rig
 from humanise.motion.procedural.contact import ContactTarget
 from humanise.motion.procedural.curves import bump, heading_rotation, keyframes, ramp, rot_x
 from humanise.motion.procedural.feet import Placement, Step, foot_track
-from humanise.motion.procedural.rig import LegPlan, PosePlan, Rig
+from humanise.motion.procedural.rig import LegPlan, PosePlan
 from humanise.motion.procedural.style import StyleSampler
 from humanise.motion.procedural.upper_body import arm_directions, neck_head, spine_locals
 

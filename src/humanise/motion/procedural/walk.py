@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from humanise.motion.ik import Rig
 from humanise.motion.procedural.curves import (
     bump,
     heading_rotation,
@@ -23,7 +24,7 @@ from humanise.motion.procedural.curves import (
     rot_z,
 )
 from humanise.motion.procedural.feet import Placement, Step, foot_track
-from humanise.motion.procedural.rig import LegPlan, PosePlan, Rig
+from humanise.motion.procedural.rig import LegPlan, PosePlan
 from humanise.motion.procedural.style import StyleSampler
 from humanise.motion.procedural.upper_body import arm_directions, neck_head, spine_locals
 

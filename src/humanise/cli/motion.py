@@ -1,0 +1,169 @@
+"""``humanise motion ...``: make, import and inspect motion clips."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+ACTIONS = ("walk", "sit", "stand_up", "lie_down")
+
+
+def _style_value(text: str) -> tuple[str, Any]:
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    name, value = text.split("=", 1)
+    try:
+        return name, float(value)
+    except ValueError:
+        return name, value
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "motion", help="make, import and inspect motion clips",
+        description="Make procedural motion clips, import BVH / AMASS / BABEL motions onto "
+                    "the body model, and measure clips.")
+    commands = parser.add_subparsers(dest="motion_command", metavar="COMMAND", required=True)
+
+    make = commands.add_parser(
+        "make", help="generate procedural clips (the embedded default motion source)",
+        description="Generate a procedural clip of an action (walk, sit, stand_up, "
+                    "lie_down; 30-120 frames at 30 fps) from a kinematic model of gait and "
+                    "transitions, varied by seed. With --library N, write N clips of every "
+                    "action (seeds 0..N-1) into the folder --out; files already there are "
+                    "kept, so an interrupted run resumes.")
+    make.add_argument("--action", choices=ACTIONS, help="action (required without --library)")
+    make.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    make.add_argument("--library", type=int, metavar="N",
+                      help="write N clips per action into the folder --out")
+    make.add_argument("--style", type=_style_value, action="append", default=[],
+                      metavar="NAME=VALUE",
+                      help="fix a style value, e.g. seat_height_m=0.45 or head_side=left "
+                           "(names: see a clip's source.style in `motion info --json`)")
+    make.add_argument("--backend", default="anny", help="body backend (default anny)")
+    make.add_argument("--out", type=Path, required=True, help="output .npz (or folder)")
+    make.set_defaults(handler=run_make)
+
+    imp = commands.add_parser(
+        "import", help="import a BVH or AMASS clip onto the body model",
+        description="Import a BVH file (MotionBuilder or 3dsMax-style joint names, any "
+                    "channel order) or an AMASS .npz (SMPL-X stageii or SMPL+H poses), "
+                    "retarget it onto the body model, resample to 30 fps, put the floor at "
+                    "z = 0 and lock the planted feet.")
+    imp.add_argument("path", type=Path, help=".bvh or AMASS .npz")
+    imp.add_argument("--action", help="action label to store (walk, sit, stand_up, ...)")
+    imp.add_argument("--scale", type=float,
+                     help="BVH units to metres (default: match the body model's leg length)")
+    imp.add_argument("--backend", default="anny", help="body backend (default anny)")
+    imp.add_argument("--out", type=Path, required=True, help="output .npz")
+    imp.set_defaults(handler=run_import)
+
+    babel = commands.add_parser(
+        "babel", help="cut BABEL action segments out of AMASS clips",
+        description="Cut the 1-4 s segments of the given actions out of AMASS clips using "
+                    "BABEL labels (matching act_cat, falling back to the sequence label), "
+                    "one .npz per segment in the folder --out.")
+    babel.add_argument("--labels", type=Path, nargs="+", required=True,
+                       help="BABEL train.json / val.json")
+    babel.add_argument("--amass", type=Path, required=True, help="AMASS root folder")
+    babel.add_argument("--action", choices=ACTIONS, nargs="+", default=list(ACTIONS))
+    babel.add_argument("--backend", default="anny", help="body backend (default anny)")
+    babel.add_argument("--out", type=Path, required=True, help="output folder")
+    babel.set_defaults(handler=run_babel)
+
+    info = commands.add_parser(
+        "info", help="measure a clip",
+        description="Measure a clip through the body model: fps, frames, duration, action, "
+                    "median pelvis height, net horizontal displacement of the pelvis, foot "
+                    "skating (worst stance: horizontal path of the foot's floor-contact "
+                    "vertices), lowest foot point, largest pelvis step between frames.")
+    info.add_argument("path", type=Path, help="motion .npz (or .bvh / AMASS .npz)")
+    info.add_argument("--sample-index", type=int, default=0,
+                      help="sample of a file holding several (default 0)")
+    info.add_argument("--json", action="store_true", help="print JSON")
+    info.set_defaults(handler=run_info)
+
+
+def _model(backend: str):
+    from humanise import body
+
+    return body.load(backend)
+
+
+def run_make(args: argparse.Namespace) -> int:
+    from humanise.errors import UserError
+    from humanise.motion import save_motion
+    from humanise.motion.procedural import procedural
+
+    model = _model(args.backend)
+    style = dict(args.style)
+    if args.library is None:
+        if args.action is None:
+            raise UserError("motion make needs --action (or --library N)")
+        try:
+            motion = procedural(args.action, args.seed, model=model, **style)
+        except ValueError as err:
+            raise UserError(str(err)) from None
+        save_motion(motion, args.out)
+        print(f"wrote {args.out}: {args.action}, {motion.num_frames} frames")
+        return 0
+    from tqdm import tqdm
+
+    if args.library < 1:
+        raise UserError("--library needs a positive number of clips")
+    actions = [args.action] if args.action else list(ACTIONS)
+    jobs = [(a, s) for a in actions for s in range(args.seed, args.seed + args.library)]
+    made = 0
+    for action, seed in tqdm(jobs, desc="motion library", unit="clip"):
+        path = args.out / f"{action}_{seed:05d}.npz"
+        if path.exists():
+            continue
+        save_motion(procedural(action, seed, model=model, **style), path)
+        made += 1
+    print(f"wrote {made} clips to {args.out} ({len(jobs) - made} already there)")
+    return 0
+
+
+def run_import(args: argparse.Namespace) -> int:
+    from humanise.motion import load, save_motion
+
+    motion = load(args.path, _model(args.backend), action=args.action, scale=args.scale)
+    save_motion(motion, args.out)
+    print(f"wrote {args.out}: {motion.num_frames} frames at {motion.fps:g} fps")
+    return 0
+
+
+def run_babel(args: argparse.Namespace) -> int:
+    from humanise.motion import save_motion
+    from humanise.motion.babel import babel_motions
+
+    skipped: Counter[str] = Counter()
+    counts: Counter[str] = Counter()
+    for motion in babel_motions(args.labels, args.amass, args.action, _model(args.backend),
+                                skipped):
+        name = f"{motion.action}_{motion.source['babel_sid']}_{motion.source['frames'][0]:05d}"
+        save_motion(motion, args.out / f"{name}.npz")
+        counts[str(motion.action)] += 1
+    print(json.dumps({"written": dict(counts), "skipped": dict(skipped)}))
+    return 0
+
+
+def run_info(args: argparse.Namespace) -> int:
+    from humanise.motion import is_humanise_motion, load, load_motion
+    from humanise.motion.measures import measure
+
+    path = args.path
+    if path.suffix.lower() == ".npz" and path.is_file() and is_humanise_motion(path):
+        motion = load_motion(path, args.sample_index)
+    else:
+        motion = load(path)
+    summary = measure(motion, _model(motion.body_backend))
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    for key, value in summary.items():
+        print(f"{key:>20}: {round(value, 4) if isinstance(value, float) else value}")
+    return 0

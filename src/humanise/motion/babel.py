@@ -1,0 +1,145 @@
+"""BABEL action segments cut from AMASS clips.
+
+BABEL's ``train.json`` / ``val.json`` map a sequence id to ``feat_p`` (the AMASS file,
+relative to the AMASS root, its first folder being the archive's name), ``dur``, the
+sequence label ``seq_ann`` and the frame labels ``frame_ann`` (``start_t``, ``end_t`` in
+seconds, ``act_cat`` action categories; ``null`` when the sequence has one action). A
+segment is kept for an action when one of its ``act_cat`` matches (falling back to the
+sequence label when there are no frame labels) and it lasts 1-4 s, as in HUMANISE.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections import Counter
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+from typing import Any
+
+from humanise.body.types import BodyModel
+from humanise.errors import UserError
+from humanise.motion.amass import import_amass
+from humanise.motion.types import Motion
+
+# our action ids -> BABEL action categories
+BABEL_CATEGORIES: dict[str, tuple[str, ...]] = {
+    "walk": ("walk",),
+    "sit": ("sit",),
+    "stand_up": ("stand up",),
+    "lie_down": ("lie", "lie down"),
+}
+MIN_SECONDS, MAX_SECONDS = 1.0, 4.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Segment:
+    babel_sid: str
+    feat_p: str
+    action: str
+    start_t: float
+    end_t: float
+    raw_label: str
+    seg_id: str
+
+
+def _labels(annotation: dict | None) -> list[dict]:
+    if not annotation:
+        return []
+    return list(annotation.get("labels") or [])
+
+
+def _matches(label: dict, categories: tuple[str, ...]) -> bool:
+    cats = [str(c).lower() for c in (label.get("act_cat") or [])]
+    return any(c in categories for c in cats)
+
+
+def read_babel(path: str | Path) -> dict[str, Any]:
+    path = Path(path)
+    if not path.is_file():
+        raise UserError("no such file", path)
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise UserError(f"not a BABEL label file ({err})", path) from None
+    if not isinstance(data, dict) or not all(isinstance(v, dict) and "feat_p" in v
+                                             for v in data.values()):
+        raise UserError("not a BABEL label file: expected {sequence id: {feat_p, ...}}", path)
+    return data
+
+
+def find_segments(labels: dict[str, Any], actions: Iterable[str]) -> list[Segment]:
+    """Segments of ``actions`` (our ids) lasting 1-4 s, in file order."""
+    segments = []
+    for action in actions:
+        if action not in BABEL_CATEGORIES:
+            raise UserError(f"no BABEL categories for action {action!r}; choose one of "
+                            f"{', '.join(BABEL_CATEGORIES)}")
+    for sid, seq in labels.items():
+        frame_labels = _labels(seq.get("frame_ann"))
+        whole = [dict(label, start_t=0.0, end_t=float(seq.get("dur", 0.0)))
+                 for label in _labels(seq.get("seq_ann"))]
+        for label in frame_labels or whole:
+            for action in actions:
+                if not _matches(label, BABEL_CATEGORIES[action]):
+                    continue
+                start, end = float(label["start_t"]), float(label["end_t"])
+                if MIN_SECONDS <= end - start <= MAX_SECONDS:
+                    segments.append(Segment(str(sid), str(seq["feat_p"]), action, start, end,
+                                            str(label.get("raw_label", "")),
+                                            str(label.get("seg_id", ""))))
+    return segments
+
+
+def resolve_feature_path(amass_root: Path, feat_p: str) -> Path | None:
+    """The AMASS file for BABEL's ``feat_p``: as given, without its leading archive folder,
+    or the SMPL-X (``_stageii``) release of the same clip."""
+    parts = Path(feat_p).parts
+    candidates = [Path(feat_p), Path(*parts[1:]) if len(parts) > 1 else Path(feat_p)]
+    for rel in list(candidates):
+        if rel.name.endswith("_poses.npz"):
+            candidates.append(rel.with_name(rel.name.replace("_poses.npz", "_stageii.npz")))
+    for rel in candidates:
+        if (amass_root / rel).is_file():
+            return amass_root / rel
+    return None
+
+
+def babel_motions(label_files: Iterable[str | Path], amass_root: str | Path,
+                  actions: Iterable[str], model: BodyModel,
+                  skipped: Counter[str] | None = None) -> Iterator[Motion]:
+    """Motions of the BABEL segments of ``actions``; segments whose AMASS file is missing
+    are counted in ``skipped`` (by reason) instead of stopping the run."""
+    amass_root = Path(amass_root)
+    if not amass_root.is_dir():
+        raise UserError("AMASS root is not a folder", amass_root)
+    actions = tuple(actions)
+    skipped = Counter() if skipped is None else skipped
+    for label_file in label_files:
+        segments = find_segments(read_babel(label_file), actions)
+        cache: dict[str, Motion] = {}
+        for seg in segments:
+            path = resolve_feature_path(amass_root, seg.feat_p)
+            if path is None:
+                skipped["missing AMASS file"] += 1
+                continue
+            if seg.feat_p not in cache:
+                try:
+                    cache[seg.feat_p] = import_amass(path, model)
+                except UserError:
+                    skipped["unreadable AMASS file"] += 1
+                    continue
+            clip = cache[seg.feat_p]
+            start = int(round(seg.start_t * clip.fps))
+            stop = min(int(round(seg.end_t * clip.fps)) + 1, clip.num_frames)
+            if (stop - start - 1) / clip.fps < MIN_SECONDS - 1e-6:
+                skipped["segment beyond the clip"] += 1
+                continue
+            motion = clip.slice(start, stop)
+            motion.action = seg.action
+            motion.source = {**clip.source, "format": "babel", "babel_sid": seg.babel_sid,
+                             "feat_p": seg.feat_p, "seg_id": seg.seg_id,
+                             "raw_label": seg.raw_label, "start_t": seg.start_t,
+                             "end_t": seg.end_t, "labels": Path(label_file).name,
+                             "frames": [start, stop]}
+            yield motion
