@@ -153,7 +153,8 @@ def import_amass(path: str | Path, model: BodyModel, *, betas: np.ndarray | None
                       action=action,
                       source={"format": "amass", "file": path.name, "model": clip["model"],
                               "source_fps": clip["fps"], "source_frames": frames,
-                              "nominal_rest": nominal})
+                              "nominal_rest": nominal},
+                      turn_to_face=False)
     motion = resample(motion, fps)
     if exact:
         return motion

@@ -100,9 +100,14 @@ def retarget(source_world: Float[np.ndarray, "T 22 3 3"],
              source_rest: Float[np.ndarray, "22 3"],
              target_rest: Float[np.ndarray, "22 3"],
              *, fps: float, betas: np.ndarray, body_backend: str,
-             action: str | None = None, source: dict | None = None) -> Motion:
-    """A Motion for the target body that follows the source clip (see the module doc)."""
-    yaw = facing_yaw(source_rest)
+             action: str | None = None, source: dict | None = None,
+             turn_to_face: bool = True) -> Motion:
+    """A Motion for the target body that follows the source clip (see the module doc).
+
+    ``turn_to_face=False`` trusts the source rest pose to face -y already (SMPL-family
+    rest poses do), so identical rest skeletons transfer exactly.
+    """
+    yaw = facing_yaw(source_rest) if turn_to_face else np.eye(3)
     # turning the rest pose by ``yaw`` keeps the posed world: G d = (G yaw^T)(yaw d)
     turned_rest = source_rest @ yaw.T
     world = source_world @ yaw.T
