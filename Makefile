@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 export HF_HUB_OFFLINE := 1
 
-.PHONY: install install-test demo test lint bench clean
+.PHONY: install install-test install-browser demo test lint bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -20,8 +20,22 @@ $(VENV)/.installed-test: $(VENV)/.installed
 	$(BIN)/pip install -q -e '.[dev]'
 	touch $@
 
+# Headless Chromium for the viewer's browser test: Debian's package, installed as root or
+# with passwordless sudo when apt-get is there (the test skips, saying so, without it).
+install-browser:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=; elif sudo -n true 2>/dev/null; then SUDO="sudo -n"; \
+	  else SUDO=none; fi; \
+	  if [ "$$SUDO" != none ] && command -v apt-get >/dev/null 2>&1; then \
+	    export DEBIAN_FRONTEND=noninteractive; \
+	    $$SUDO apt-get install -y -q chromium || \
+	      { $$SUDO apt-get update -q && $$SUDO apt-get install -y -q chromium; }; \
+	  fi; \
+	  command -v chromium >/dev/null 2>&1 || \
+	    echo "chromium not installed: the viewer's browser test will be skipped"; }
+
 install: $(VENV)/.installed
-install-test: $(VENV)/.installed-test
+install-test: $(VENV)/.installed-test install-browser
 
 demo: install
 	$(BIN)/humanise body info

@@ -155,6 +155,37 @@ def test_dataset_panel_browses_samples(make_app, small_scene, anny_model):
     assert dataset.scene_reads == 1  # one scene, read once
 
 
+def test_view_command_opens_a_dataset_at_a_sample(monkeypatch, tmp_path, small_scene,
+                                                  anny_model, walk):
+    """``humanise view --data DIR --sample ID`` reads the folder with
+    ``humanise.data.open_dataset`` (faked here with an in-memory dataset)."""
+    import argparse
+    import types
+
+    from humanise.cli.view import build_app
+
+    records = [make_record(i, s, a, small_scene, walk) for i, s, a in SAMPLES]
+    opened = []
+
+    def open_dataset(folder):
+        opened.append(folder)
+        return MemoryDataset(records, {"room0": small_scene})
+
+    monkeypatch.setitem(sys.modules, "humanise.data",
+                        types.SimpleNamespace(open_dataset=open_dataset))
+    args = argparse.Namespace(scene=None, motion=[], data=tmp_path, sample="s4",
+                              host="127.0.0.1", port=free_port(), mesh="proxy")
+    app = build_app(args)
+    try:
+        assert opened == [tmp_path]
+        assert url(app.server).startswith("http://127.0.0.1:")
+        assert app.scene is small_scene and [t.name for t in app.tracks] == ["s4"]
+        assert "sit to the" in app.caption
+        assert app.highlight.anchor_ids == tuple(records[4]["anchor_object_ids"])
+    finally:
+        app.stop()
+
+
 # -- the real page in a real browser ------------------------------------------------------
 
 
@@ -215,5 +246,9 @@ def test_the_page_renders_in_headless_chromium(tmp_path, anny_model):
 
     image = np.asarray(Image.open(shot).convert("RGB"), dtype=np.float64)
     assert image.shape == (768, 1024, 3)
-    canvas = image[200:760, 0:640]  # below the software-WebGL notice, left of the GUI panel
+    # The 3-D canvas: below the software-WebGL notice, left of the GUI panel, above the axes.
+    canvas = image[200:700, 60:640]
     assert canvas.std() > 10, "the 3-D canvas is blank"
+    # The body (blue, BODY_COLORS[0]) is drawn: the procedural bathroom has no blue.
+    bluish = (canvas[..., 2] > canvas[..., 0] + 50) & (canvas[..., 2] > 150)
+    assert bluish.sum() > 200, "no body in the canvas"

@@ -51,7 +51,11 @@ def build_app(args: argparse.Namespace, server=None):
     if args.data is not None:
         if not args.data.is_dir():
             raise UserError("dataset folder not found", args.data)
-        from humanise.data import open_dataset  # type: ignore[attr-defined]
+        try:
+            from humanise.data import open_dataset  # type: ignore[attr-defined]
+        except ImportError as err:
+            raise UserError(f"cannot read datasets with this humanise ({err})",
+                            args.data) from None
         from humanise.viz.browse import DatasetBrowser
 
         browser = DatasetBrowser(open_dataset(args.data))

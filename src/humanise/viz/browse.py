@@ -8,7 +8,7 @@ logic is tested without a browser.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any, Protocol, runtime_checkable
 
 from humanise.scene.types import Scene

@@ -77,9 +77,10 @@ class Camera:
 
 
 def look_at(eye: Float[np.ndarray, " 3"], target: Float[np.ndarray, " 3"],
-            up: Float[np.ndarray, " 3"] = np.array([0.0, 0.0, 1.0])) -> Float[np.ndarray, "4 4"]:
-    """``T_world_camera`` of a camera at ``eye`` looking at ``target``; ``up`` points to the
-    top of the image (it must not be parallel to the viewing direction)."""
+            up: Float[np.ndarray, " 3"] | None = None) -> Float[np.ndarray, "4 4"]:
+    """``T_world_camera`` of a camera at ``eye`` looking at ``target``; ``up`` (default +z)
+    points to the top of the image (it must not be parallel to the viewing direction)."""
+    up = np.array([0.0, 0.0, 1.0]) if up is None else up
     eye, target, up = (np.asarray(a, dtype=np.float64) for a in (eye, target, up))
     forward = target - eye
     forward /= np.linalg.norm(forward)
@@ -111,7 +112,7 @@ def side_view(low: Float[np.ndarray, " 3"], high: Float[np.ndarray, " 3"],
     """
     low, high = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
     d = np.asarray(direction, dtype=np.float64)[:2]
-    d = d / max(np.linalg.norm(d), 1e-9)
+    d = d / max(float(np.linalg.norm(d)), 1e-9)
     elevation = np.radians(elevation_deg)
     forward = np.array([d[0] * np.cos(elevation), d[1] * np.cos(elevation), -np.sin(elevation)])
     center = (low + high) / 2
@@ -136,7 +137,7 @@ def top_view(low: Float[np.ndarray, " 3"], high: Float[np.ndarray, " 3"], width:
     low, high = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
     center = (low + high) / 2
     extent = np.maximum(high - low, 1e-3)
-    scale = margin * min(width / extent[0], height / extent[1])
+    scale = margin * min(width / float(extent[0]), height / float(extent[1]))
     eye = np.array([center[0], center[1], high[2] + 10.0])
     T = look_at(eye, np.array([center[0], center[1], low[2]]), up=np.array([0.0, 1.0, 0.0]))
     return Camera(T, width, height, float(scale), orthographic=True)

@@ -11,10 +11,11 @@ and follows the app's signals.
 
 from __future__ import annotations
 
+import functools
 import html
 import threading
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -31,18 +32,35 @@ SHOW_ALL = "all together"
 MAX_GHOSTS = 40  # per motion; the step grows for long clips
 
 
+def _serialised(method: Callable[..., Any]) -> Callable[..., Any]:
+    """Run a panel method under the panel's ``_lock`` (GUI callbacks run in viser's thread
+    pool, playback in its own thread)."""
+
+    @functools.wraps(method)
+    def locked(self: Any, *args: Any, **kwargs: Any) -> Any:
+        with self._lock:
+            return method(self, *args, **kwargs)
+
+    return locked
+
+
 def yaw_wxyz(yaw: float) -> tuple[float, float, float, float]:
     """Quaternion (w, x, y, z) of a rotation by ``yaw`` about +z."""
     return (float(np.cos(yaw / 2)), 0.0, 0.0, float(np.sin(yaw / 2)))
+
+
+def _vec3(values: Any) -> tuple[float, float, float]:
+    x, y, z = (float(v) for v in values)
+    return (x, y, z)
 
 
 def _box(app: ViewerApp, name: str, obj: SceneObject, color: tuple[int, int, int],
          opacity: float | None = None) -> Any:
     size = np.maximum(np.asarray(obj.size, dtype=np.float64), 0.01)
     return app.server.scene.add_box(
-        name, color=color, dimensions=tuple(float(v) for v in size), wireframe=opacity is None,
+        name, color=color, dimensions=_vec3(size), wireframe=opacity is None,
         opacity=opacity, wxyz=yaw_wxyz(float(obj.yaw)),
-        position=tuple(float(v) for v in obj.center), cast_shadow=False, receive_shadow=False)
+        position=_vec3(obj.center), cast_shadow=False, receive_shadow=False)
 
 
 class ScenePanel:
@@ -163,7 +181,7 @@ class HighlightPanel:
             top = np.array([obj.center[0], obj.center[1], obj.top_z + 0.1])
             self.handles.append(self.app.server.scene.add_label(
                 f"{name}/label", f"{role}: {obj.label} ({obj.id})",
-                position=tuple(float(v) for v in top), anchor="bottom-center"))
+                position=_vec3(top), anchor="bottom-center"))
 
 
 class CaptionPanel:
@@ -193,6 +211,8 @@ class TimelinePanel:
         self.ghosts: list[Any] = []
         self.playing = False
         self._thread: threading.Thread | None = None
+        # GUI callbacks (viser's thread pool) and playback both redraw: one at a time.
+        self._lock = threading.RLock()
 
     def build(self, app: ViewerApp) -> None:
         self.app = app
@@ -249,6 +269,7 @@ class TimelinePanel:
     def _offset(self, k: int) -> tuple[float, float, float]:
         return (float(k * self.spacing.value), 0.0, 0.0)
 
+    @_serialised
     def _rebuild(self) -> None:
         for handle in self.meshes:
             handle.remove()
@@ -256,8 +277,8 @@ class TimelinePanel:
         tracks = self.app.tracks
         names = [SHOW_ALL] + [t.name for t in tracks]
         if len(set(names)) != len(names):  # keep the dropdown unambiguous
-            for k, t in enumerate(tracks):
-                t.name = f"{k}: {t.name}"
+            for k, track in enumerate(tracks):
+                track.name = f"{k}: {track.name}"
             names = [SHOW_ALL] + [t.name for t in tracks]
         self.show.options = names
         total = self.app.num_frames
@@ -272,6 +293,7 @@ class TimelinePanel:
         self._draw_ghosts()
         self._update()
 
+    @_serialised
     def _update(self) -> None:
         frame = self.app.frame
         for track, mesh in zip(self.app.tracks, self.meshes, strict=False):
@@ -282,12 +304,14 @@ class TimelinePanel:
         self.status.content = (f"frame {frame + 1} / {total}, {frame / self.app.fps:.2f} s"
                                if total else "no motion")
 
+    @_serialised
     def _layout(self) -> None:
         for k, mesh in enumerate(self.meshes):
             mesh.position = self._offset(k)
             mesh.visible = self._visible(k)
         self._draw_ghosts()
 
+    @_serialised
     def _draw_ghosts(self) -> None:
         for handle in self.ghosts:
             handle.remove()
