@@ -53,7 +53,8 @@ def test_segments_follow_act_cat_and_the_time_window():
 
 def test_feature_paths_resolve_without_the_archive_folder_and_to_stageii(babel_setup):
     _, root = babel_setup
-    assert resolve_feature_path(root, "CMU/CMU/01/01_01_poses.npz") == root / "CMU/01/01_01_poses.npz"
+    assert resolve_feature_path(root, "CMU/CMU/01/01_01_poses.npz") == (
+        root / "CMU/01/01_01_poses.npz")
     assert resolve_feature_path(root, "BMLrub/BMLrub/r/lie_poses.npz") == (
         root / "BMLrub/r/lie_stageii.npz")
     assert resolve_feature_path(root, "KIT/KIT/3/missing_poses.npz") is None

@@ -40,7 +40,10 @@ def _region_mask(model: BodyModel, region: str) -> np.ndarray:
 
 def region_vertices(motion: Motion, model: BodyModel, frame: int,
                     region: str) -> np.ndarray:
-    """World positions of ``region``'s proxy vertices at ``frame``."""
+    """World positions of ``region``'s proxy vertices at ``frame`` (negative counts from
+    the end)."""
+    frame %= motion.num_frames
+
     def t(x: np.ndarray) -> torch.Tensor:
         return torch.as_tensor(x[frame:frame + 1], dtype=model.dtype, device=model.device)
 

@@ -10,7 +10,7 @@ from humanise.body.types import BodyModel
 
 # anny phenotype ranges for adults of varied build (0.5 is anny's average, 1.63 m)
 _ANNY_RANGES = {"gender": (0.0, 1.0), "age": (0.45, 0.75), "muscle": (0.25, 0.75),
-                "weight": (0.3, 0.7), "height": (0.2, 0.8), "proportions": (0.35, 0.65)}
+                "weight": (0.3, 0.7), "height": (0.35, 0.65), "proportions": (0.35, 0.65)}
 
 
 class StyleSampler:

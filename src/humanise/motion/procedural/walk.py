@@ -60,7 +60,6 @@ class Path:
 def plan_walk(rig: Rig, style: StyleSampler, fps: float) -> tuple[PosePlan, dict]:
     leg = float(np.linalg.norm(rig.offset("left_knee", "left_hip"))
                 + np.linalg.norm(rig.offset("left_ankle", "left_knee")))
-    size = leg / 0.8  # strides scale with the legs
     slow = style.choice("pace", ("normal", "normal", "normal", "slow")) == "slow"
     if slow:
         cadence = style.uniform("cadence_spm", 85.0, 100.0)
@@ -68,8 +67,10 @@ def plan_walk(rig: Rig, style: StyleSampler, fps: float) -> tuple[PosePlan, dict
     else:
         cadence = style.uniform("cadence_spm", 95.0, 120.0)
         speed = style.uniform("speed_mps", 0.9, 1.3)
-    # stride follows speed and cadence, kept within 0.9-1.6 m for this body's legs
-    stride = float(np.clip(speed * 120.0 / cadence, 0.9 * size, 1.6 * size))
+    # stride follows speed and cadence, within 1.1-1.65 leg lengths (about 1.1-1.6 m for
+    # an average adult); the speed then follows the stride
+    stride = float(np.clip(speed * 120.0 / cadence, 1.1 * leg, 1.65 * leg))
+    speed = stride * cadence / 120.0
     step_time = 60.0 / cadence
     step_len = stride / 2.0
     curvature = style.uniform("curvature_per_m", -0.5, 0.5)
@@ -187,5 +188,8 @@ def plan_walk(rig: Rig, style: StyleSampler, fps: float) -> tuple[PosePlan, dict
         arms[side] = arm_directions(side, swing, np.radians(8.0), elbow)
     plan = PosePlan(pelvis=pelvis, pelvis_rot=pelvis_rot, spine=spine, neck=neck, head=head,
                     arms=arms, legs={side: LegPlan(track=tracks[side]) for side in tracks})
-    info = {"path_length_m": float(arc[-1]), "speed_mps": float(step_len / step_time)}
+    info = {"path_length_m": round(float(arc[-1]), 4), "speed_mps": round(speed, 4),
+            "stride_m": round(stride, 4),
+            "footsteps": [{"side": sides[k], "lift_frame": int(np.ceil(t_lift[k] * fps)),
+                           "land_frame": int(np.ceil(t_land[k] * fps))} for k in range(steps)]}
     return plan, info
