@@ -41,6 +41,12 @@ demo: install
 	$(BIN)/humanise body info
 	$(BIN)/humanise scene make --seed 0 --out out/demo/scene.npz
 	$(BIN)/humanise scene info out/demo/scene.npz
+	for action in walk sit stand_up lie_down; do \
+	  $(BIN)/humanise motion make --action $$action --seed 0 --out out/demo/$$action.npz && \
+	  $(BIN)/humanise motion info out/demo/$$action.npz && \
+	  $(BIN)/humanise render --scene out/demo/scene.npz --motion out/demo/$$action.npz \
+	    --strip 6 --out out/demo/$$action.png || exit 1; \
+	done
 
 lint: install-test
 	$(BIN)/ruff check src tests benchmarks
@@ -52,6 +58,7 @@ test: lint
 bench: install
 	$(BIN)/python benchmarks/body_forward.py
 	$(BIN)/python benchmarks/scene_io.py
+	$(BIN)/python benchmarks/motion_sources.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .mypy_cache
