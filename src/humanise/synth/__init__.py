@@ -1,0 +1,2 @@
+"""Dataset synthesis: aligning motions with scenes (align), referring sentences (language,
+relations), seeded shards (pipeline)."""
