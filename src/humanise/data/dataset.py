@@ -1,0 +1,106 @@
+"""``open_dataset(DIR)``: a synthesised dataset as a sequence of records.
+
+Each record is a dict with ``sample_id, split, scene_id, action, text, target_object_id,
+target_label, anchor_object_ids, relation, T_scene_motion, anchor_frame, source_motion_id,
+motion`` (a Motion in the scene frame) and ``template``. Records come in a fixed order
+(scenes, then motions, then samples, as in the manifest) whatever produced the dataset;
+motions are read when a record is. ``dataset.scene(scene_id)`` returns the normalised Scene.
+See docs/synthesis.md for the files.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any, overload
+
+import numpy as np
+
+from humanise.errors import UserError
+from humanise.motion.types import Motion
+from humanise.scene.types import Scene
+
+
+class Dataset(Sequence[dict[str, Any]]):
+    def __init__(self, root: Path, manifest: dict[str, Any],
+                 index: list[tuple[Path, int, dict[str, Any]]]):
+        self.root = root
+        self.manifest = manifest
+        self._index = index
+
+    def __len__(self) -> int:
+        return len(self._index)
+
+    @overload
+    def __getitem__(self, i: int) -> dict[str, Any]: ...
+
+    @overload
+    def __getitem__(self, i: slice) -> list[dict[str, Any]]: ...
+
+    def __getitem__(self, i: int | slice) -> dict[str, Any] | list[dict[str, Any]]:
+        if isinstance(i, slice):
+            return [self[k] for k in range(*i.indices(len(self)))]
+        path, k, meta = self._index[i]
+        arrays = _shard_arrays(path)
+        motion = Motion(fps=float(arrays["fps"]), trans=arrays["trans"][k],
+                        global_orient=arrays["global_orient"][k],
+                        body_pose=arrays["body_pose"][k], betas=arrays["betas"][k],
+                        body_backend=str(arrays["body_backend"]), action=meta["action"],
+                        source={"motion_id": meta["source_motion_id"],
+                                "sample_id": meta["sample_id"]})
+        return {**meta, "T_scene_motion": arrays["T_scene_motion"][k].copy(), "motion": motion}
+
+    def __iter__(self) -> Iterator[dict[str, Any]]:
+        for i in range(len(self)):
+            yield self[i]
+
+    def metadata(self) -> list[dict[str, Any]]:
+        """Every record without its arrays (cheap: no motion is read)."""
+        return [meta for _, _, meta in self._index]
+
+    def scene(self, scene_id: str) -> Scene:
+        return _load_scene(self.root / "scenes" / f"{scene_id}.npz")
+
+    @property
+    def splits(self) -> dict[str, str]:
+        return dict(self.manifest["splits"])
+
+
+@functools.lru_cache(maxsize=8)
+def _load_scene(path: Path) -> Scene:
+    from humanise.scene import load_scene
+
+    return load_scene(path)
+
+
+@functools.lru_cache(maxsize=16)
+def _shard_arrays(path: Path) -> dict[str, np.ndarray]:
+    with np.load(path, allow_pickle=False) as data:
+        return {k: data[k] for k in data.files}
+
+
+def open_dataset(root: str | Path) -> Dataset:
+    root = Path(root)
+    manifest_path = root / "manifest.json"
+    if not manifest_path.is_file():
+        raise UserError("not a humanise dataset: no manifest.json", root)
+    try:
+        manifest = json.loads(manifest_path.read_text())
+    except json.JSONDecodeError as err:
+        raise UserError(f"unreadable manifest ({err})", manifest_path) from None
+    if manifest.get("format") != "humanise.dataset":
+        raise UserError("not a humanise dataset manifest", manifest_path)
+    index = []
+    for scene_id in manifest["scenes"]:
+        split = manifest["splits"][scene_id]
+        for motion_id in manifest["motions"]:
+            path = root / "shards" / scene_id / f"{motion_id}.npz"
+            if not path.exists():
+                continue  # an unfinished run: its finished part is readable
+            with np.load(path, allow_pickle=False) as data:
+                records = json.loads(str(data["records_json"]))
+            for k, record in enumerate(records):
+                index.append((path, k, {**record, "split": split}))
+    return Dataset(root, manifest, index)

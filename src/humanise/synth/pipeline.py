@@ -1,0 +1,183 @@
+"""The synthesis run: inputs, shards over (scene, motion) pairs, local processes or Ray.
+
+``synthesize`` writes ``DIR/manifest.json`` (format, version, the full config, scene and
+motion ids, the split of every scene, bad inputs), the inputs (``DIR/scenes``,
+``DIR/motions``) and one shard per pair (``humanise.synth.shard``). Finished shards are
+skipped, so a killed run resumes where it stopped; every pair's randomness derives from
+(seed, scene id, motion id), so the dataset is the same for any worker count and backend.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+import os
+from collections import Counter
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from humanise.errors import UserError
+from humanise.io_utils import write_text_atomic
+from humanise.synth.align import AlignConfig
+from humanise.synth.shard import read_stats, run_pair, shard_path
+from humanise.synth.sources import motion_items, prepare_inputs, scene_items
+
+log = logging.getLogger(__name__)
+
+FORMAT = "humanise.dataset"
+VERSION = 1
+BACKENDS = ("local", "ray")
+
+
+@dataclasses.dataclass(frozen=True)
+class SynthConfig:
+    scenes: str
+    motions: str
+    seed: int = 0
+    per_pair: int = 1
+    body_backend: str = "anny"
+    points_per_m2: float = 1000.0  # procedural scenes
+    align: AlignConfig = dataclasses.field(default_factory=AlignConfig)
+
+    def as_dict(self) -> dict[str, Any]:
+        out = dataclasses.asdict(self)
+        out["backend"] = out.pop("body_backend")
+        return out
+
+
+def split_scenes(scene_ids: list[str], seed: int) -> dict[str, str]:
+    """Train / val / test by scene: about 80/10/10, each non-empty from three scenes."""
+    order = [scene_ids[i] for i in np.random.default_rng(seed).permutation(len(scene_ids))]
+    count = len(order)
+    held = max(1, round(0.1 * count)) if count >= 3 else 0
+    splits = {}
+    for k, scene_id in enumerate(order):
+        splits[scene_id] = "test" if k < held else "val" if k < 2 * held else "train"
+    return splits
+
+
+def _local_map(jobs: list[tuple[str, str]], out: Path, config: dict, workers: int
+               ) -> Iterator[dict]:
+    if workers <= 1:
+        for scene_id, motion_id in jobs:
+            yield run_pair(out, scene_id, motion_id, config)
+        return
+    import multiprocessing as mp
+
+    context = mp.get_context("spawn")  # torch and warp do not survive fork reliably
+    with context.Pool(workers, initializer=_worker_init) as pool:
+        args = [(out, s, m, config) for s, m in jobs]
+        yield from pool.imap_unordered(_run_star, args, chunksize=1)
+
+
+def _worker_init() -> None:
+    import torch
+
+    torch.set_num_threads(1)
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+def _run_star(args: tuple) -> dict:
+    return run_pair(*args)
+
+
+def ray_environment() -> dict[str, str]:
+    """Keeps Ray on loopback and quiet (see STACK.md)."""
+    return {"RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "RAY_USAGE_STATS_ENABLED": "0",
+            "RAY_DEDUP_LOGS": "0"}
+
+
+def _ray_map(jobs: list[tuple[str, str]], out: Path, config: dict, workers: int,
+             address: str | None) -> Iterator[dict]:
+    os.environ.update(ray_environment())
+    import ray
+
+    started = not ray.is_initialized()
+    if started:
+        if address:
+            ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        else:
+            ray.init(num_cpus=max(workers, 1), include_dashboard=False, log_to_driver=False,
+                     _node_ip_address="127.0.0.1",
+                     runtime_env={"env_vars": {"OMP_NUM_THREADS": "1", **ray_environment()}})
+    task = ray.remote(num_cpus=1, max_retries=3, retry_exceptions=False)(_ray_pair)
+    try:
+        pending = [task.remote(str(out), s, m, config) for s, m in jobs]
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(done[0])
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def _ray_pair(out: str, scene_id: str, motion_id: str, config: dict) -> dict:
+    import torch
+
+    torch.set_num_threads(1)
+    return run_pair(Path(out), scene_id, motion_id, config)
+
+
+def synthesize(config: SynthConfig, out: Path, *, workers: int = 1, backend: str = "local",
+               ray_address: str | None = None, progress: bool = True,
+               on_result: Callable[[dict], None] | None = None) -> dict:
+    """Run (or resume) a synthesis into ``out``; returns a summary."""
+    if backend not in BACKENDS:
+        raise UserError(f"unknown backend {backend!r}; choose local or ray")
+    if config.per_pair < 1:
+        raise UserError("--per-pair needs at least 1 sample per pair")
+    out = Path(out)
+    manifest_path = out / "manifest.json"
+    config_dict = config.as_dict()
+    if manifest_path.exists():
+        previous = json.loads(manifest_path.read_text())
+        if previous.get("config") != config_dict:
+            raise UserError("the folder holds a dataset made with another config; use a "
+                            "new --out or the same options to resume", manifest_path)
+    from humanise import body
+
+    model = body.load(config.body_backend)
+    scenes, motions, bad = prepare_inputs(scene_items(config.scenes),
+                                          motion_items(config.motions), out, model,
+                                          config.points_per_m2)
+    if not scenes or not motions:
+        raise UserError(f"nothing to synthesise: {len(scenes)} usable scenes, {len(motions)} "
+                        f"usable motions ({len(bad)} bad inputs: "
+                        f"{bad[0]['reason'] if bad else 'none'})")
+    manifest = {"format": FORMAT, "version": VERSION, "config": config_dict,
+                "scenes": scenes, "motions": motions, "splits": split_scenes(scenes, config.seed),
+                "bad_inputs": bad, "complete": False}
+    write_text_atomic(manifest_path, json.dumps(manifest, indent=1))
+
+    jobs = [(s, m) for s in scenes for m in motions]
+    todo = [job for job in jobs if not shard_path(out, *job).exists()]
+    accepted: Counter[str] = Counter()
+    reasons: Counter[str] = Counter()
+    for job in jobs:
+        if job not in todo:
+            stats = read_stats(shard_path(out, *job))
+            accepted[stats["action"]] += stats["accepted"]
+            reasons.update(stats["reasons"])
+    bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc="synth", unit="pair",
+               disable=not progress)
+    runner = (_ray_map(todo, out, config_dict, workers, ray_address) if backend == "ray"
+              else _local_map(todo, out, config_dict, workers))
+    for stats in runner:
+        accepted[stats["action"]] += stats["accepted"]
+        reasons.update(stats["reasons"])
+        bar.update(1)
+        top = ", ".join(f"{r} {n}" for r, n in reasons.most_common(2))
+        bar.set_postfix_str(f"accepted {sum(accepted.values())} | rejected: {top}")
+        if on_result is not None:
+            on_result(stats)
+    bar.close()
+    manifest["complete"] = True
+    manifest["accepted"] = dict(accepted)
+    write_text_atomic(manifest_path, json.dumps(manifest, indent=1))
+    return {"pairs": len(jobs), "accepted": dict(accepted), "reasons": dict(reasons),
+            "bad_inputs": len(bad)}

@@ -1,0 +1,159 @@
+"""One unit of synthesis work: a (scene, motion) pair, written atomically as one file.
+
+``DIR/shards/<scene_id>/<motion_id>.npz`` holds the pair's K accepted samples: arrays with
+a leading ``[K]`` axis (``trans``, ``global_orient``, ``body_pose`` in the scene frame,
+``betas``, ``T_scene_motion [K,4,4]``, ``anchor_frame``), ``records_json`` (the samples'
+metadata) and ``stats_json`` (candidates evaluated, accepted, reject reasons, seconds). A
+pair with no sample is written too, so a resumed run knows it is done.
+
+The pair's randomness derives from (seed, scene id, motion id) only, so the output does not
+depend on which worker ran it, or when.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+import zlib
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from humanise.io_utils import atomic_path
+from humanise.synth.align import (
+    AlignConfig,
+    candidates,
+    choose,
+    evaluate,
+    prepare_motion,
+    prepare_scene,
+)
+from humanise.synth.targets import usable
+
+CHUNK = 48  # candidates evaluated at a time; the search stops once K are accepted
+
+_CACHE: dict[str, Any] = {}
+
+
+def pair_rng(seed: int, scene_id: str, motion_id: str) -> np.random.Generator:
+    return np.random.default_rng([int(seed), zlib.crc32(scene_id.encode()),
+                                  zlib.crc32(motion_id.encode())])
+
+
+def shard_path(out: Path, scene_id: str, motion_id: str) -> Path:
+    return out / "shards" / scene_id / f"{motion_id}.npz"
+
+
+def _model(backend: str) -> Any:
+    from humanise import body
+
+    return body.load(backend)
+
+
+def _cached(key: str, make: Any) -> Any:
+    if key not in _CACHE:
+        if len(_CACHE) > 64:  # a worker sees a few scenes and clips at a time
+            _CACHE.clear()
+        _CACHE[key] = make()
+    return _CACHE[key]
+
+
+def run_pair(out: Path, scene_id: str, motion_id: str, config: dict[str, Any]) -> dict:
+    """Synthesise one pair and write its shard; returns its stats."""
+    from humanise.motion import load_motion
+    from humanise.scene import load_scene
+    from humanise.synth.language import describe
+    from humanise.synth.relations import SceneRelations
+
+    path = shard_path(out, scene_id, motion_id)
+    if path.exists():
+        return read_stats(path)
+    start = time.perf_counter()
+    align = align_config(config["align"])
+    model = _model(config["backend"])
+    scene_file = out / "scenes" / f"{scene_id}.npz"
+    scene = _cached(f"scene:{scene_file}", lambda: load_scene(scene_file))
+    prepared_scene = _cached(f"prepared:{scene_file}", lambda: prepare_scene(scene))
+    relations = _cached(f"relations:{scene_file}", lambda: SceneRelations.of(scene))
+    motion_file = out / "motions" / f"{motion_id}.npz"
+    motion = _cached(f"motion:{motion_file}", lambda: load_motion(motion_file))
+    prepared = _cached(f"pm:{motion_file}",
+                       lambda: prepare_motion(motion, model, align, motion.action))
+    rng = pair_rng(config["seed"], scene_id, motion_id)
+    k = int(config["per_pair"])
+    reasons: Counter[str] = Counter()
+    evaluated = 0
+    tree_s = 0.0
+    samples: list[tuple[Any, dict]] = []
+    targets = [o for o in scene.objects if usable(o, prepared.action)]
+    if not targets:
+        reasons["no usable target"] += 1
+    for index in rng.permutation(len(targets)):
+        if len(samples) >= k:
+            break
+        target = targets[int(index)]
+        if describe(relations, target.id, prepared.action, rng) is None:
+            reasons["no unique description"] += 1  # no sentence would single it out
+            continue
+        cand = candidates(prepared, prepared_scene, target, align)
+        order = rng.permutation(len(cand))
+        for lo in range(0, len(order), CHUNK):
+            if len(samples) >= k:
+                break
+            chunk = cand.subset(np.sort(order[lo:lo + CHUNK]))
+            result = evaluate(prepared, prepared_scene, target, align, cand=chunk)
+            evaluated += len(chunk)
+            tree_s += result.timing.tree_s
+            reasons.update(result.reasons)
+            for placement in choose(prepared, result, target, k - len(samples), rng):
+                reference = describe(relations, target.id, prepared.action, rng)
+                assert reference is not None
+                samples.append((placement, {
+                    "sample_id": f"{scene_id}__{motion_id}__{len(samples)}",
+                    "scene_id": scene_id, "action": prepared.action, "text": reference.text,
+                    "target_object_id": int(target.id), "target_label": target.label,
+                    "anchor_object_ids": [int(a) for a in reference.anchor_ids],
+                    "relation": reference.relation, "template": reference.template,
+                    "anchor_frame": int(placement.anchor_frame),
+                    "source_motion_id": motion_id, "num_frames": motion.num_frames,
+                }))
+    stats = {"scene_id": scene_id, "motion_id": motion_id, "action": prepared.action,
+             "candidates": evaluated, "accepted": len(samples),
+             "reasons": dict(reasons), "seconds": round(time.perf_counter() - start, 4),
+             "tree_seconds": round(tree_s, 4)}
+    write_shard(path, samples, stats)
+    return stats
+
+
+def write_shard(path: Path, samples: list[tuple[Any, dict]], stats: dict) -> None:
+    arrays: dict[str, np.ndarray] = {
+        "records_json": np.array(json.dumps([r for _, r in samples], sort_keys=True)),
+        "stats_json": np.array(json.dumps(stats, sort_keys=True)),
+    }
+    if samples:
+        motions = [p.motion for p, _ in samples]
+        arrays.update({
+            "trans": np.stack([m.trans for m in motions]).astype(np.float32),
+            "global_orient": np.stack([m.global_orient for m in motions]).astype(np.float32),
+            "body_pose": np.stack([m.body_pose for m in motions]).astype(np.float32),
+            "betas": np.stack([m.betas for m in motions]).astype(np.float32),
+            "T_scene_motion": np.stack([p.T_scene_motion for p, _ in samples]),
+            "fps": np.array(float(motions[0].fps)),
+            "body_backend": np.array(motions[0].body_backend),
+        })
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        np.savez_compressed(f, **arrays)  # type: ignore[arg-type]
+
+
+def align_config(values: dict[str, Any]) -> AlignConfig:
+    """An AlignConfig from its JSON form (lists back to tuples)."""
+    fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v
+                              for k, v in values.items()}
+    return AlignConfig(**fields)
+
+
+def read_stats(path: Path) -> dict:
+    with np.load(path, allow_pickle=False) as data:
+        return json.loads(str(data["stats_json"]))
