@@ -25,7 +25,7 @@ Caches (anny's model data, warp's kernels) live in $HUMANISE_CACHE (default ~/.c
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from humanise.cli import body, motion, render, scene, view
+    from humanise.cli import body, data, motion, render, scene, synth, view
 
     parser = argparse.ArgumentParser(
         prog="humanise", description=DESCRIPTION,
@@ -34,7 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"humanise {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true", help="log debugging details")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for module in (body, scene, motion, view, render):
+    for module in (body, scene, motion, synth, data, view, render):
         module.register(subparsers)
     return parser
 

@@ -64,8 +64,16 @@ def split_scenes(scene_ids: list[str], seed: int) -> dict[str, str]:
 def _local_map(jobs: list[tuple[str, str]], out: Path, config: dict, workers: int
                ) -> Iterator[dict]:
     if workers <= 1:
-        for scene_id, motion_id in jobs:
-            yield run_pair(out, scene_id, motion_id, config)
+        import torch
+
+        # one thread, as in the worker processes: float results do not depend on it
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)
+        try:
+            for scene_id, motion_id in jobs:
+                yield run_pair(out, scene_id, motion_id, config)
+        finally:
+            torch.set_num_threads(threads)
         return
     import multiprocessing as mp
 

@@ -46,8 +46,10 @@ class DatasetBrowser:
     def __init__(self, dataset: DatasetLike) -> None:
         self.dataset = dataset
         self._meta: list[tuple[str, str, str]] = []
-        for i in range(len(dataset)):
-            record = dataset[i]
+        # humanise.data datasets list their records without reading any motion
+        listing = getattr(dataset, "metadata", None)
+        records = listing() if callable(listing) else (dataset[i] for i in range(len(dataset)))
+        for record in records:
             self._meta.append((str(record["sample_id"]), str(record["split"]),
                                str(record["action"])))
         self.action = ALL

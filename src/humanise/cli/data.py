@@ -1,0 +1,41 @@
+"""``humanise data ...``: inspect synthesised datasets."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("data", help="inspect synthesised datasets",
+                                   description="Inspect synthesised datasets.")
+    commands = parser.add_subparsers(dest="data_command", metavar="COMMAND", required=True)
+    report = commands.add_parser(
+        "report", help="QA report: counts, distributions, reject reasons, sample quality",
+        description="Write DIR/report/report.json and PNG plots (counts per action, "
+                    "category, split; clip and sentence lengths; reject reasons; quality: "
+                    "collision distance, penetration rate, foot skating, floor contact, "
+                    "distance to the target at the anchor frame). See docs/synthesis.md.")
+    report.add_argument("path", type=Path, help="dataset folder")
+    report.add_argument("--json", action="store_true", help="print the report as JSON")
+    report.add_argument("--backend", default="anny", help="body backend (default anny)")
+    report.set_defaults(handler=run_report)
+
+
+def run_report(args: argparse.Namespace) -> int:
+    from humanise import body
+    from humanise.data.report import report
+
+    result = report(args.path, body.load(args.backend), progress=not args.json)
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    print(f"{result['samples']} samples from {result['scenes']} scenes and "
+          f"{result['motions']} motions; per action {result['counts']['action']}; per split "
+          f"{result['counts']['split']}")
+    for key, stats in result["quality"].items():
+        print(f"  {key:>22}: mean {stats['mean']:.4f}  median {stats['median']:.4f}  "
+              f"p95 {stats['p95']:.4f}")
+    print(f"wrote {args.path / 'report'}")
+    return 0
