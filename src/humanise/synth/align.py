@@ -5,10 +5,11 @@ lies at ``xy`` on a floor ``z`` high: ``T_scene_motion`` (local poses unchanged)
 target object, candidate placements (positions x yaws, all at once) are accepted only when:
 
 - **contact** (anchor frame; the first frame for stand up, the last otherwise): sit / stand
-  up: the buttocks rest on the target's seat (the target's points under them lie within
-  ``seat_contact`` of the lowest buttock vertex) and the body faces within ``facing_deg`` of
-  the target's front, when it has one; lie down: the buttocks and back rest on the target's
-  top surface the same way and ``inside_share`` of the body lies over its footprint; walk:
+  up: the buttocks rest on the target's seat (its dominant upward surface lies under them
+  and within ``seat_contact`` of the lowest buttock vertex) and the body faces within
+  ``facing_deg`` of the target's front, when it has one; lie down: the buttocks and back
+  rest on the target's top surface the same way and ``inside_share`` of the body lies over
+  its footprint; walk:
   the pelvis ends ``ring`` metres from the target's footprint, facing it within
   ``facing_deg``;
 - **support**: wherever a foot is planted in the clip (foot vertices within 2 cm of its
@@ -46,6 +47,7 @@ from humanise.geometry.sampling import farthest_point_sampling
 from humanise.motion.measures import CONTACT_HEIGHT, pose, rest_pelvis
 from humanise.motion.types import Motion
 from humanise.scene.normalise import floor_points
+from humanise.scene.surfaces import support_height
 from humanise.scene.types import Scene, SceneObject
 from humanise.synth.body_volume import SEATED_BONES, Capsules, build_capsules
 from humanise.synth.targets import contact_kind
@@ -219,6 +221,7 @@ class PreparedScene:
         default_factory=dict)
     _footprint_trees: dict[int, tuple[np.ndarray, cKDTree]] = dataclasses.field(
         default_factory=dict)
+    _surfaces: dict[int, float | None] = dataclasses.field(default_factory=dict)
 
     def tree_without(self, target: SceneObject) -> cKDTree:
         """The collision tree without the target's points (for the contact vertices)."""
@@ -226,6 +229,12 @@ class PreparedScene:
             keep = self.solid & (self.scene.instance_ids != target.id)
             self._target_trees[target.id] = (cKDTree(self.scene.points[keep]), keep)
         return self._target_trees[target.id][0]
+
+    def surface_height(self, target: SceneObject) -> float | None:
+        """Its seat / lying surface: the dominant upward level of its points."""
+        if target.id not in self._surfaces:
+            self._surfaces[target.id] = support_height(self.scene, target)
+        return self._surfaces[target.id]
 
     def footprint_tree(self, target: SceneObject) -> tuple[np.ndarray, cKDTree]:
         """The target's points and a 2D tree over their xy."""
@@ -306,7 +315,7 @@ def candidates(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
     if pm.action == "walk":
         # the anchor pelvis on rings around the footprint, facing the nearest point of it
         c, s = np.cos(target.yaw), np.sin(target.yaw)
-        half = target.size[:2] / 2.0
+        half = np.maximum(target.size[:2] / 2.0, 0.02)  # doors and windows are flat
         rows = []
         for d in np.linspace(config.ring[0] + 0.05, config.ring[1] - 0.05, 3):
             angles = np.linspace(0, 2 * np.pi, config.ring_angles, endpoint=False)
@@ -324,12 +333,17 @@ def candidates(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
     else:
         c, s = np.cos(target.yaw), np.sin(target.yaw)
         half = np.maximum(target.size[:2] / 2.0 - 0.05, 0.02)
-        gx = np.arange(-half[0], half[0] + 1e-9, config.grid_step)
-        gy = np.arange(-half[1], half[1] + 1e-9, config.grid_step)
+        step = config.grid_step * (1.5 if pm.action == "lie_down" else 1.0)
+        gx = np.arange(-half[0], half[0] + 1e-9, step)
+        gy = np.arange(-half[1], half[1] + 1e-9, step)
         local = np.stack(np.meshgrid(gx - gx.mean(), gy - gy.mean(), indexing="ij"),
                          -1).reshape(-1, 2)
         grid = local @ np.array([[c, s], [-s, c]]) + target.center[:2]
-        if target.front is not None and pm.action != "lie_down":
+        if pm.action == "lie_down":  # head towards either end of the long axis
+            long_axis = target.yaw + (0.0 if target.size[0] >= target.size[1] else np.pi / 2)
+            yaws = (long_axis + np.array([0.0, np.pi])[:, None]
+                    + np.radians([-12.0, 0.0, 12.0])[None]).reshape(-1)
+        elif target.front is not None:
             front = np.arctan2(target.front[1], target.front[0])
             yaws = front + np.linspace(-facing, facing, config.yaws_facing) * 0.9
         else:
@@ -337,7 +351,9 @@ def candidates(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
         headings = np.tile(yaws, len(grid))
         xy = np.repeat(grid, len(yaws), axis=0)
     theta = np.angle(np.exp(1j * (headings - pm.ref_angle)))
-    return Candidates(theta=theta, xy=xy, z=_placement_floor(pm, ps, theta, xy))
+    cand = Candidates(theta=theta, xy=xy, z=_placement_floor(pm, ps, theta, xy))
+    # a placement with no floor under its feet is no candidate at all
+    return cand.subset(np.isfinite(cand.z) & np.isfinite(cand.xy).all(axis=1))
 
 
 def _placement_floor(pm: PreparedMotion, ps: PreparedScene, theta: np.ndarray,
@@ -365,19 +381,17 @@ class Timing:
     evaluated: int = 0
 
 
-def _surface_under(ps: PreparedScene, target: SceneObject, xy: np.ndarray, below: np.ndarray,
-                   radius: float = 0.08) -> np.ndarray:
-    """Per query: the target's highest point within ``radius`` (xy) and under ``below``
-    (its 90th height percentile there, robust to stray points)."""
+def _seat_under(ps: PreparedScene, target: SceneObject, xy: np.ndarray,
+                radius: float = 0.08, band: float = 0.03) -> tuple[float, np.ndarray]:
+    """The target's seat (or lying surface) height, its dominant upward level, and per
+    query whether that surface lies under ``xy`` (its points within ``radius``)."""
+    height = ps.surface_height(target)
+    if height is None:
+        return float("nan"), np.zeros(len(xy), dtype=bool)
     pts, tree2d = ps.footprint_tree(target)
-    out = np.full(len(xy), np.nan)
-    for k, hits in enumerate(tree2d.query_ball_point(xy, radius)):
-        if hits:
-            z = pts[hits, 2]
-            z = z[z < below[k]]
-            if len(z):
-                out[k] = np.percentile(z, 90)
-    return out
+    under = np.array([int(np.sum(np.abs(pts[hits, 2] - height) < band)) >= 3 if hits else False
+                      for hits in tree2d.query_ball_point(xy, radius)], dtype=bool)
+    return height, under
 
 
 def check_contact(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
@@ -398,10 +412,10 @@ def check_contact(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
     patch = _place(pm.vertices[pm.anchor, pm.patch], transforms)  # [C, P, 3]
     centre = patch[..., :2].mean(axis=1)
     low = patch[..., 2].min(axis=1)
-    surface = _surface_under(ps, target, centre, low + 0.1)
-    contact = np.abs(low - surface) <= config.seat_contact  # NaN (no seat) fails
+    surface, under = _seat_under(ps, target, centre)
+    contact = under & (np.abs(low - surface) <= config.seat_contact)
     if pm.action == "lie_down":
-        body = _place(pm.vertices[pm.anchor, pm.coarse_ids], transforms)
+        body = _place(pm.vertices[pm.anchor], transforms)
         dist, _ = _footprint_distance(target, body[..., :2].reshape(-1, 2))
         inside = (dist.reshape(count, -1) <= 0.05).mean(axis=1)
         contact &= inside >= config.inside_share

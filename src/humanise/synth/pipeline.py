@@ -76,22 +76,28 @@ def _local_map(jobs: list[tuple[str, str]], out: Path, config: dict, workers: in
             torch.set_num_threads(threads)
         return
     import multiprocessing as mp
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
 
     context = mp.get_context("spawn")  # torch and warp do not survive fork reliably
-    with context.Pool(workers, initializer=_worker_init) as pool:
-        args = [(out, s, m, config) for s, m in jobs]
-        yield from pool.imap_unordered(_run_star, args, chunksize=1)
+    with ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_init) as pool:
+        pending = {pool.submit(run_pair, out, s, m, config) for s, m in jobs}
+        try:
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    yield future.result()
+        except BrokenProcessPool:
+            raise UserError("a synthesis worker died; finished pairs are saved: run the "
+                            "same command again to resume") from None
 
 
 def _worker_init() -> None:
+    """One torch thread per worker process (the workers share the cores)."""
     import torch
 
     torch.set_num_threads(1)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-
-
-def _run_star(args: tuple) -> dict:
-    return run_pair(*args)
 
 
 def ray_environment() -> dict[str, str]:
@@ -129,6 +135,22 @@ def _ray_pair(out: str, scene_id: str, motion_id: str, config: dict) -> dict:
 
     torch.set_num_threads(1)
     return run_pair(Path(out), scene_id, motion_id, config)
+
+
+CRASH_ENV = "HUMANISE_SYNTH_CRASH_ONCE"
+
+
+def crash_once(scene_id: str, motion_id: str) -> None:
+    """Fault injection for the tests: with ``$HUMANISE_SYNTH_CRASH_ONCE`` set to
+    ``<scene_id>/<motion_id>:<marker file>``, the first worker to reach that pair dies
+    (a hard exit, as if killed) and leaves the marker, so the retry goes through."""
+    spec = os.environ.get(CRASH_ENV)
+    if not spec:
+        return
+    pair, _, marker = spec.partition(":")
+    if pair == f"{scene_id}/{motion_id}" and not os.path.exists(marker):
+        Path(marker).write_text("crashed")
+        os._exit(17)
 
 
 def synthesize(config: SynthConfig, out: Path, *, workers: int = 1, backend: str = "local",

@@ -70,6 +70,9 @@ def run_pair(out: Path, scene_id: str, motion_id: str, config: dict[str, Any]) -
     path = shard_path(out, scene_id, motion_id)
     if path.exists():
         return read_stats(path)
+    from humanise.synth.pipeline import crash_once
+
+    crash_once(scene_id, motion_id)
     start = time.perf_counter()
     align = align_config(config["align"])
     model = _model(config["backend"])
