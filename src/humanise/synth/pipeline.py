@@ -163,7 +163,7 @@ def synthesize(config: SynthConfig, out: Path, *, workers: int = 1, backend: str
         raise UserError("--per-pair needs at least 1 sample per pair")
     out = Path(out)
     manifest_path = out / "manifest.json"
-    config_dict = config.as_dict()
+    config_dict = json.loads(json.dumps(config.as_dict()))  # as the manifest stores it
     if manifest_path.exists():
         previous = json.loads(manifest_path.read_text())
         if previous.get("config") != config_dict:

@@ -1,0 +1,162 @@
+"""The synthesis run: dataset format, determinism over workers and backends, Ray retries,
+resume after a kill, bad inputs, the QA report, the real CMU walk in the real living room."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from humanise.data import open_dataset
+from humanise.data.report import report
+from humanise.errors import UserError
+from humanise.motion import Motion, load_motion, save_motion
+from humanise.synth.align import AlignConfig, evaluate, prepare_motion, prepare_scene
+from humanise.synth.pipeline import CRASH_ENV, SynthConfig, synthesize
+from humanise.synth.targets import usable
+
+CONFIG = SynthConfig(scenes="procedural:3", motions="procedural:8", points_per_m2=400.0)
+KEYS = {"sample_id", "split", "scene_id", "action", "text", "target_object_id", "target_label",
+        "anchor_object_ids", "relation", "T_scene_motion", "anchor_frame", "source_motion_id",
+        "motion"}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("synth") / "ref"
+    summary = synthesize(CONFIG, out, workers=1, progress=False)
+    return out, summary
+
+
+def same_dataset(a, b) -> None:
+    da, db = open_dataset(a), open_dataset(b)
+    assert len(da) == len(db) > 0
+    for x, y in zip(da, db, strict=True):
+        assert {k: v for k, v in x.items() if k not in ("motion", "T_scene_motion")} == {
+            k: v for k, v in y.items() if k not in ("motion", "T_scene_motion")}
+        np.testing.assert_array_equal(x["T_scene_motion"], y["T_scene_motion"])
+        np.testing.assert_array_equal(x["motion"].body_pose, y["motion"].body_pose)
+        np.testing.assert_array_equal(x["motion"].trans, y["motion"].trans)
+
+
+def test_records_have_the_documented_keys_and_scene_splits(reference):
+    out, summary = reference
+    dataset = open_dataset(out)
+    assert len(dataset) == sum(summary["accepted"].values()) >= 8
+    splits = dataset.manifest["splits"]
+    assert sorted(set(splits.values())) == ["test", "train", "val"]  # 3 scenes: one each
+    for record in dataset:
+        assert set(record) >= KEYS and isinstance(record["motion"], Motion)
+        assert record["split"] == splits[record["scene_id"]]
+        assert record["action"] in ("walk", "sit", "stand_up", "lie_down")
+        assert record["target_label"] in record["text"]
+        scene = dataset.scene(record["scene_id"])
+        assert scene.object(record["target_object_id"]).label == record["target_label"]
+        # the record's motion is the source clip moved by T_scene_motion
+        source = load_motion(out / "motions" / f"{record['source_motion_id']}.npz")
+        from humanise import body
+        from humanise.motion.measures import rest_pelvis
+
+        moved = source.transformed(record["T_scene_motion"],
+                                   rest_pelvis(body.load("anny"), source.betas))
+        np.testing.assert_allclose(moved.trans, record["motion"].trans, atol=1e-5)
+    assert set(dataset.manifest["config"]) >= {"seed", "per_pair", "align", "scenes"}
+
+
+def test_identical_for_worker_counts_and_ray_even_after_a_worker_dies(reference, tmp_path):
+    out, _ = reference
+    local = tmp_path / "local2"
+    synthesize(CONFIG, local, workers=2, progress=False)
+    same_dataset(out, local)
+    # Ray: a worker dies on one pair (a hard exit); the task is retried and nothing is lost
+    marker = tmp_path / "crashed"
+    os.environ[CRASH_ENV] = f"proc0001/sit_00001:{marker}"
+    try:
+        synthesize(CONFIG, tmp_path / "ray", workers=2, backend="ray", progress=False)
+    finally:
+        del os.environ[CRASH_ENV]
+    assert marker.exists()
+    same_dataset(out, tmp_path / "ray")
+
+
+def test_a_killed_run_resumes_with_nothing_lost_or_duplicated(reference, tmp_path):
+    out, _ = reference
+    target = tmp_path / "killed"
+    args = [sys.executable, "-m", "humanise.cli.main", "synth", "--scenes", "procedural:3",
+            "--motions", "procedural:8", "--points-per-m2", "400", "--out", str(target)]
+    env = {**os.environ, CRASH_ENV: f"proc0002/walk_00000:{tmp_path / 'marker'}"}
+    first = subprocess.run(args, env=env, capture_output=True, text=True, timeout=600)
+    assert first.returncode == 17  # died mid-run
+    done = list((target / "shards").rglob("*.npz"))
+    assert 0 < len(done) < 24
+    assert not list(target.rglob("*.tmp*"))  # nothing half-written
+    second = subprocess.run(args, capture_output=True, text=True, timeout=600)
+    assert second.returncode == 0, second.stderr
+    same_dataset(out, target)
+
+
+def test_bad_inputs_are_counted_not_fatal(reference, tmp_path):
+    out, _ = reference
+    motions = tmp_path / "motions"
+    motions.mkdir()
+    shutil.copy(out / "motions" / "sit_00000.npz", motions / "good.npz")
+    (motions / "corrupt.npz").write_bytes(b"not a zip file")
+    unlabelled = load_motion(out / "motions" / "walk_00000.npz")
+    unlabelled.action = None
+    save_motion(unlabelled, motions / "unlabelled.npz")
+    save_motion(load_motion(out / "motions" / "walk_00001.npz").slice(0, 20),
+                motions / "short.npz")
+    config = SynthConfig(scenes="procedural:1", motions=str(motions), points_per_m2=400.0)
+    synthesize(config, tmp_path / "ds", progress=False)
+    bad = {b["id"]: b["reason"] for b in open_dataset(tmp_path / "ds").manifest["bad_inputs"]}
+    assert set(bad) == {"corrupt", "unlabelled", "short"}
+    assert "not a readable .npz" in bad["corrupt"] and "action" in bad["unlabelled"]
+    assert "too short" in bad["short"]
+    with pytest.raises(UserError, match="another config"):
+        synthesize(SynthConfig(scenes="procedural:1", motions=str(motions), seed=5,
+                               points_per_m2=400.0), tmp_path / "ds", progress=False)
+
+
+def test_report_counts_and_quality(reference, anny_model):
+    out, summary = reference
+    result = report(out, anny_model, progress=False)
+    assert result["samples"] == len(open_dataset(out))
+    assert sum(result["counts"]["action"].values()) == result["samples"]
+    assert sum(result["counts"]["split"].values()) == result["samples"]
+    assert result["reject_reasons"] == {k: v for k, v in summary["reasons"].items() if v} or (
+        set(result["reject_reasons"]) <= set(summary["reasons"]))
+    for key in ("collision_distance_m", "penetration_rate", "foot_skating_m", "floor_contact",
+                "target_distance_m"):
+        stats = result["quality"][key]
+        assert np.isfinite(stats["mean"]) and stats["mean"] >= 0
+    assert result["quality"]["foot_skating_m"]["max"] < 0.03
+    assert result["quality"]["target_distance_m"]["median"] < 0.6
+    for name in result["plots"]:
+        assert (out / "report" / name).stat().st_size > 5000
+    assert json.loads((out / "report" / "report.json").read_text())["samples"] == len(
+        open_dataset(out))
+
+
+def test_real_cmu_walk_in_the_real_living_room(realdata, anny_model):
+    from humanise.motion.bvh import import_bvh
+    from humanise.scene import load, normalise
+    from humanise.synth.align import collision_depth
+
+    config = AlignConfig()
+    walk = import_bvh(realdata / "cmu" / "131_02.bvh", anny_model, action="walk")
+    scene = normalise(load(realdata / "living_room" / "living_room.glb"))
+    ps, pm = prepare_scene(scene), prepare_motion(walk, anny_model, config)
+    for target in (o for o in scene.objects if usable(o, "walk")):
+        result = evaluate(pm, ps, target, config)
+        if result.accepted.any():
+            break
+    assert result.accepted.any()
+    accepted = result.candidates.subset(result.accepted)
+    depth = collision_depth(pm, ps, None, accepted, np.arange(walk.num_frames),
+                            np.arange(len(pm.capsule_radius)), config)
+    assert depth.max() <= config.collision_depth  # the whole 10 s walk, every capsule
