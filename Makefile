@@ -47,6 +47,9 @@ demo: install
 	  $(BIN)/humanise render --scene out/demo/scene.npz --motion out/demo/$$action.npz \
 	    --strip 6 --out out/demo/$$action.png || exit 1; \
 	done
+	$(BIN)/humanise synth --scenes procedural:6 --motions procedural:16 --workers 2 \
+	  --out out/demo/dataset
+	$(BIN)/humanise data report out/demo/dataset
 
 lint: install-test
 	$(BIN)/ruff check src tests benchmarks
@@ -59,6 +62,7 @@ bench: install
 	$(BIN)/python benchmarks/body_forward.py
 	$(BIN)/python benchmarks/scene_io.py
 	$(BIN)/python benchmarks/motion_sources.py
+	$(BIN)/python benchmarks/synthesis.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .mypy_cache

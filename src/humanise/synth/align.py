@@ -23,9 +23,11 @@ target object, candidate placements (positions x yaws, all at once) are accepted
 
 Evaluation runs coarse to fine with early rejection: the cheap anchor-frame checks first,
 then support, then collision on every other ``coarse_frame_step``-th frame for a quarter of
-the capsule samples, on every ``coarse_frame_step``-th frame for half of them, then on
-everything. Each stage only rejects candidates that fail a check of the
-full definition, so the accepted set equals that of ``exhaustive=True`` (tested).
+the capsule samples, then on every ``coarse_frame_step``-th frame for all of them, where a
+candidate is also accepted outright when even the frames in between cannot penetrate (the
+distance to the scene changes no faster than a sample moves), then on everything for the
+rest. Each stage rejects only what fails the full definition and accepts only what a bound
+proves passes it, so the accepted set equals that of ``exhaustive=True`` (tested).
 """
 
 from __future__ import annotations
@@ -94,6 +96,13 @@ class PreparedMotion:
     capsule_exempt: np.ndarray  # [S] bool: may touch the target (sit, stand up, lie down)
     coarse_ids: np.ndarray  # vertex subset for the anchor-frame footprint test
     rest_pelvis: np.ndarray
+    _reach: dict[int, tuple[np.ndarray, np.ndarray]] = dataclasses.field(default_factory=dict)
+
+    def coarse_reach(self, step: int) -> tuple[np.ndarray, np.ndarray]:
+        if step not in self._reach:
+            self._reach[step] = _coarse_reach(self.capsule_axes.astype(np.float64),
+                                              self.anchor, step)
+        return self._reach[step]
 
 
 def _vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -168,6 +177,19 @@ def _capsules(model: BodyModel) -> Capsules:
     if id(model) not in _CAPSULES or _CAPSULES[id(model)][0] is not model:
         _CAPSULES[id(model)] = (model, build_capsules(model))
     return _CAPSULES[id(model)][1]
+
+
+def _coarse_reach(axes: np.ndarray, anchor: int, step: int) -> tuple[np.ndarray, np.ndarray]:
+    """Frames every ``step`` (with the anchor and the last) and, per such frame and axis
+    sample, the farthest the sample gets over the frames nearest to it ``[F, S]``."""
+    count = len(axes)
+    frames = np.unique(np.concatenate([[anchor], np.arange(0, count, step), [count - 1]]))
+    owner = np.abs(np.arange(count)[:, None] - frames[None]).argmin(axis=1)
+    reach = np.zeros((len(frames), axes.shape[1]))
+    for row, t in enumerate(frames):
+        moved = np.linalg.norm(axes[owner == row] - axes[t][None], axis=-1)
+        reach[row] = moved.max(axis=0)
+    return frames, reach
 
 
 @dataclasses.dataclass
@@ -436,13 +458,20 @@ def check_support(pm: PreparedMotion, ps: PreparedScene, cand: Candidates,
 def collision_depth(pm: PreparedMotion, ps: PreparedScene, target: SceneObject | None,
                     cand: Candidates, frames: np.ndarray, sample_ids: np.ndarray,
                     config: AlignConfig, timing: Timing | None = None,
-                    stop_at: float | None = None) -> np.ndarray:
+                    stop_at: float | None = None,
+                    reach: np.ndarray | None = None) -> np.ndarray:
     """The deepest penetration of a scene point into the body's capsules, per candidate,
     over ``frames`` x capsule axis samples ``sample_ids`` (see ``body_volume``).
 
     With ``stop_at``, frames are visited in order and a candidate already deeper than it
-    is not queried further (its value is then only known to exceed ``stop_at``)."""
+    is not queried further (its value is then only known to exceed ``stop_at``).
+
+    With ``reach`` (``[len(frames), len(sample_ids)]``: how far each sample moves between
+    that frame and the frames it stands for), also returns a bound on the deepest
+    penetration any of the stood-for frames can have: the distance to the scene changes no
+    faster than the point moves, so ``radius - distance + reach`` bounds it."""
     depth = np.zeros(len(cand))
+    bounded = np.zeros(len(cand))
     transforms = cand.transforms(pm)
     radius = pm.capsule_radius[sample_ids]
     exempt = (pm.capsule_exempt[sample_ids] if target is not None
@@ -452,7 +481,9 @@ def collision_depth(pm: PreparedMotion, ps: PreparedScene, target: SceneObject |
         groups.append((ps.tree_without(target), exempt))
     alive = np.ones(len(cand), dtype=bool)
     bound = float(radius.max()) + 1e-6
-    for t in frames:
+    if reach is not None:
+        bound += float(reach.max())
+    for row, t in enumerate(frames):
         idx = np.flatnonzero(alive)
         if not len(idx):
             break
@@ -464,11 +495,14 @@ def collision_depth(pm: PreparedMotion, ps: PreparedScene, target: SceneObject |
             dist, _ = tree.query(axes.reshape(-1, 3), k=1, distance_upper_bound=bound)
             if timing is not None:
                 timing.tree_s += time.perf_counter() - start
-            inside = np.maximum(radius[mask][None] - dist.reshape(len(idx), -1), 0.0)
-            depth[idx] = np.maximum(depth[idx], inside.max(axis=1))
+            gap = radius[mask][None] - dist.reshape(len(idx), -1)
+            depth[idx] = np.maximum(depth[idx], np.maximum(gap, 0.0).max(axis=1))
+            if reach is not None:
+                slack = np.maximum(gap + reach[row, mask][None], 0.0).max(axis=1)
+                bounded[idx] = np.maximum(bounded[idx], slack)
         if stop_at is not None:
             alive &= depth <= stop_at
-    return depth
+    return (depth, bounded) if reach is not None else depth  # type: ignore[return-value]
 
 
 @dataclasses.dataclass
@@ -515,13 +549,32 @@ def evaluate(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
                                              [all_frames[-1]]]))
 
         step = config.coarse_frame_step
-        levels = ((every(2 * step), all_samples[::4]), (every(step), all_samples[::2]),
-                  (all_frames, all_samples))
-        for frames, samples in levels:
-            if not alive.any():
-                break
-            idx = np.flatnonzero(alive)
-            depth = collision_depth(pm, ps, target, cand.subset(idx), frames, samples,
+        # 1: a sparse look rejects the clear collisions
+        idx = np.flatnonzero(alive)
+        if len(idx):
+            depth = collision_depth(pm, ps, target, cand.subset(idx), every(2 * step),
+                                    all_samples[::4], config, timing,
+                                    stop_at=config.collision_depth)
+            bad = depth > config.collision_depth
+            reasons["collision"] += int(bad.sum())
+            alive[idx[bad]] = False
+        # 2: every step-th frame, all samples: reject, or accept when even the frames in
+        # between cannot penetrate (a bound from how far each sample moves meanwhile)
+        idx = np.flatnonzero(alive)
+        undecided = np.zeros(count, dtype=bool)
+        if len(idx):
+            frames, reach = pm.coarse_reach(step)
+            depth, bounded = collision_depth(  # type: ignore[misc]
+                pm, ps, target, cand.subset(idx), frames, all_samples, config, timing,
+                stop_at=config.collision_depth, reach=reach)
+            bad = depth > config.collision_depth
+            reasons["collision"] += int(bad.sum())
+            alive[idx[bad]] = False
+            undecided[idx[~bad & (bounded > config.collision_depth)]] = True
+        # 3: the full check where the bound could not decide
+        idx = np.flatnonzero(undecided)
+        if len(idx):
+            depth = collision_depth(pm, ps, target, cand.subset(idx), all_frames, all_samples,
                                     config, timing, stop_at=config.collision_depth)
             bad = depth > config.collision_depth
             reasons["collision"] += int(bad.sum())

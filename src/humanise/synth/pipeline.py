@@ -81,15 +81,32 @@ def _local_map(jobs: list[tuple[str, str]], out: Path, config: dict, workers: in
 
     context = mp.get_context("spawn")  # torch and warp do not survive fork reliably
     with ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_init) as pool:
-        pending = {pool.submit(run_pair, out, s, m, config) for s, m in jobs}
+        pending = {pool.submit(run_pairs, out, s, ms, config) for s, ms in _groups(jobs)}
         try:
             while pending:
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for future in done:
-                    yield future.result()
+                    yield from future.result()
         except BrokenProcessPool:
             raise UserError("a synthesis worker died; finished pairs are saved: run the "
                             "same command again to resume") from None
+
+
+GROUP = 8  # pairs of one scene per task: the scene is prepared once per task
+
+
+def _groups(jobs: list[tuple[str, str]]) -> list[tuple[str, list[str]]]:
+    groups: list[tuple[str, list[str]]] = []
+    for scene_id, motion_id in jobs:
+        if groups and groups[-1][0] == scene_id and len(groups[-1][1]) < GROUP:
+            groups[-1][1].append(motion_id)
+        else:
+            groups.append((scene_id, [motion_id]))
+    return groups
+
+
+def run_pairs(out: Path, scene_id: str, motion_ids: list[str], config: dict) -> list[dict]:
+    return [run_pair(out, scene_id, m, config) for m in motion_ids]
 
 
 def _worker_init() -> None:
@@ -119,22 +136,23 @@ def _ray_map(jobs: list[tuple[str, str]], out: Path, config: dict, workers: int,
             ray.init(num_cpus=max(workers, 1), include_dashboard=False, log_to_driver=False,
                      _node_ip_address="127.0.0.1",
                      runtime_env={"env_vars": {"OMP_NUM_THREADS": "1", **ray_environment()}})
-    task = ray.remote(num_cpus=1, max_retries=3, retry_exceptions=False)(_ray_pair)
+    task = ray.remote(num_cpus=1, max_retries=3, retry_exceptions=False)(_ray_pairs)
     try:
-        pending = [task.remote(str(out), s, m, config) for s, m in jobs]
+        pending = [task.remote(str(out), s, ms, config) for s, ms in _groups(jobs)]
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
-            yield ray.get(done[0])
+            yield from ray.get(done[0])
     finally:
         if started:
             ray.shutdown()
 
 
-def _ray_pair(out: str, scene_id: str, motion_id: str, config: dict) -> dict:
+def _ray_pairs(out: str, scene_id: str, motion_ids: list[str], config: dict) -> list[dict]:
     import torch
 
     torch.set_num_threads(1)
-    return run_pair(Path(out), scene_id, motion_id, config)
+    # a retried task finds the shards its first attempt finished and skips them
+    return run_pairs(Path(out), scene_id, motion_ids, config)
 
 
 CRASH_ENV = "HUMANISE_SYNTH_CRASH_ONCE"
