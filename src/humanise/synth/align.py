@@ -19,15 +19,16 @@ target object, candidate placements (positions x yaws, all at once) are accepted
   ``collision_depth`` inside the body, in 3D: the body's volume is a chain of capsules
   fitted to the proxy mesh (``body_volume``), and a k-d tree over the scene gives the
   point nearest each sample of each capsule's axis. The target is exempt only for the body
-  parts that must touch it (pelvis, spine and thighs on a seat; the whole back lying down).
+  parts that must touch it (pelvis, spine and thighs on a seat; the whole body lying down).
 
 Evaluation runs coarse to fine with early rejection: the cheap anchor-frame checks first,
 then support, then collision on every other ``coarse_frame_step``-th frame for a quarter of
 the capsule samples, then on every ``coarse_frame_step``-th frame for all of them, where a
 candidate is also accepted outright when even the frames in between cannot penetrate (the
-distance to the scene changes no faster than a sample moves), then on everything for the
-rest. Each stage rejects only what fails the full definition and accepts only what a bound
-proves passes it, so the accepted set equals that of ``exhaustive=True`` (tested).
+distance to the scene changes no faster than a sample moves), then, for the rest, on
+every frame that such a bound could not clear. Each stage rejects only what fails the full
+definition and accepts only what a bound proves passes it, so the accepted set equals that
+of ``exhaustive=True`` (tested).
 """
 
 from __future__ import annotations
@@ -96,9 +97,10 @@ class PreparedMotion:
     capsule_exempt: np.ndarray  # [S] bool: may touch the target (sit, stand up, lie down)
     coarse_ids: np.ndarray  # vertex subset for the anchor-frame footprint test
     rest_pelvis: np.ndarray
-    _reach: dict[int, tuple[np.ndarray, np.ndarray]] = dataclasses.field(default_factory=dict)
+    _reach: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = dataclasses.field(
+        default_factory=dict)
 
-    def coarse_reach(self, step: int) -> tuple[np.ndarray, np.ndarray]:
+    def coarse_reach(self, step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if step not in self._reach:
             self._reach[step] = _coarse_reach(self.capsule_axes.astype(np.float64),
                                               self.anchor, step)
@@ -179,9 +181,11 @@ def _capsules(model: BodyModel) -> Capsules:
     return _CAPSULES[id(model)][1]
 
 
-def _coarse_reach(axes: np.ndarray, anchor: int, step: int) -> tuple[np.ndarray, np.ndarray]:
-    """Frames every ``step`` (with the anchor and the last) and, per such frame and axis
-    sample, the farthest the sample gets over the frames nearest to it ``[F, S]``."""
+def _coarse_reach(axes: np.ndarray, anchor: int, step: int
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Frames every ``step`` (with the anchor and the last); per such frame and axis sample,
+    the farthest the sample gets over the frames nearest to it ``[F, S]``; and which of
+    those frames each clip frame is nearest to ``[T]``."""
     count = len(axes)
     frames = np.unique(np.concatenate([[anchor], np.arange(0, count, step), [count - 1]]))
     owner = np.abs(np.arange(count)[:, None] - frames[None]).argmin(axis=1)
@@ -189,7 +193,7 @@ def _coarse_reach(axes: np.ndarray, anchor: int, step: int) -> tuple[np.ndarray,
     for row, t in enumerate(frames):
         moved = np.linalg.norm(axes[owner == row] - axes[t][None], axis=-1)
         reach[row] = moved.max(axis=0)
-    return frames, reach
+    return frames, reach, owner
 
 
 @dataclasses.dataclass
@@ -467,11 +471,12 @@ def collision_depth(pm: PreparedMotion, ps: PreparedScene, target: SceneObject |
     is not queried further (its value is then only known to exceed ``stop_at``).
 
     With ``reach`` (``[len(frames), len(sample_ids)]``: how far each sample moves between
-    that frame and the frames it stands for), also returns a bound on the deepest
-    penetration any of the stood-for frames can have: the distance to the scene changes no
-    faster than the point moves, so ``radius - distance + reach`` bounds it."""
+    that frame and the frames it stands for), also returns ``[C, len(frames)]`` bounds on
+    the deepest penetration the frames each frame stands for can have: the distance to the
+    scene changes no faster than the point moves, so ``radius - distance + reach`` bounds
+    it. (Candidates dropped by ``stop_at`` keep partial bounds; they are rejected anyway.)"""
     depth = np.zeros(len(cand))
-    bounded = np.zeros(len(cand))
+    bounded = np.zeros((len(cand), len(frames)))  # per candidate and frame: the bound
     transforms = cand.transforms(pm)
     radius = pm.capsule_radius[sample_ids]
     exempt = (pm.capsule_exempt[sample_ids] if target is not None
@@ -499,7 +504,7 @@ def collision_depth(pm: PreparedMotion, ps: PreparedScene, target: SceneObject |
             depth[idx] = np.maximum(depth[idx], np.maximum(gap, 0.0).max(axis=1))
             if reach is not None:
                 slack = np.maximum(gap + reach[row, mask][None], 0.0).max(axis=1)
-                bounded[idx] = np.maximum(bounded[idx], slack)
+                bounded[idx, row] = np.maximum(bounded[idx, row], slack)
         if stop_at is not None:
             alive &= depth <= stop_at
     return (depth, bounded) if reach is not None else depth  # type: ignore[return-value]
@@ -561,24 +566,24 @@ def evaluate(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
         # 2: every step-th frame, all samples: reject, or accept when even the frames in
         # between cannot penetrate (a bound from how far each sample moves meanwhile)
         idx = np.flatnonzero(alive)
-        undecided = np.zeros(count, dtype=bool)
         if len(idx):
-            frames, reach = pm.coarse_reach(step)
+            frames, reach, owner = pm.coarse_reach(step)
             depth, bounded = collision_depth(  # type: ignore[misc]
                 pm, ps, target, cand.subset(idx), frames, all_samples, config, timing,
                 stop_at=config.collision_depth, reach=reach)
             bad = depth > config.collision_depth
             reasons["collision"] += int(bad.sum())
             alive[idx[bad]] = False
-            undecided[idx[~bad & (bounded > config.collision_depth)]] = True
-        # 3: the full check where the bound could not decide
-        idx = np.flatnonzero(undecided)
-        if len(idx):
-            depth = collision_depth(pm, ps, target, cand.subset(idx), all_frames, all_samples,
-                                    config, timing, stop_at=config.collision_depth)
-            bad = depth > config.collision_depth
-            reasons["collision"] += int(bad.sum())
-            alive[idx[bad]] = False
+            # 3: the full check, only over the frames whose bound could not decide
+            for k in np.flatnonzero(~bad & (bounded > config.collision_depth).any(axis=1)):
+                rows = np.flatnonzero(bounded[k] > config.collision_depth)
+                todo = np.flatnonzero(np.isin(owner, rows))
+                one = cand.subset(idx[k:k + 1])
+                depth_k = collision_depth(pm, ps, target, one, todo, all_samples, config,
+                                          timing, stop_at=config.collision_depth)
+                if depth_k[0] > config.collision_depth:
+                    reasons["collision"] += 1
+                    alive[idx[k]] = False
         accepted = alive
     timing.total_s = time.perf_counter() - start
     timing.evaluated = count
