@@ -36,17 +36,14 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections import Counter
-from typing import Any
 
 import numpy as np
 import scipy.sparse
-import torch
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from humanise.body.regions import regions
 from humanise.body.types import BodyModel
-from humanise.geometry.sampling import farthest_point_sampling
 from humanise.motion.measures import CONTACT_HEIGHT, pose, rest_pelvis
 from humanise.motion.types import Motion
 from humanise.scene.normalise import floor_points
@@ -73,8 +70,6 @@ class AlignConfig:
     yaws_free: int = 12
     yaws_facing: int = 7
     coarse_frame_step: int = 4
-    coarse_vertices: int = 256
-    query_radius: float = 0.25  # nearest scene points farther than this never penetrate
 
 
 @dataclasses.dataclass
@@ -85,17 +80,14 @@ class PreparedMotion:
     action: str
     anchor: int
     vertices: np.ndarray  # [T, V, 3] proxy vertices, float32
-    normals: np.ndarray  # [T, V, 3] unit vertex normals
     pelvis: np.ndarray  # [T, 3]
     ref_xy: np.ndarray  # [2] the anchor frame's pelvis
     ref_angle: float  # the anchor frame's heading (radians from +x)
-    contact_vertices: np.ndarray  # [V] bool: may touch the target
     patch: np.ndarray  # [P] vertex ids resting on the target at the anchor frame
     planted: tuple[np.ndarray, np.ndarray]  # (frames, vertex ids) of planted foot vertices
     capsule_axes: np.ndarray  # [T, S, 3] samples along the bones' axes
     capsule_radius: np.ndarray  # [S]
     capsule_exempt: np.ndarray  # [S] bool: may touch the target (sit, stand up, lie down)
-    coarse_ids: np.ndarray  # vertex subset for the anchor-frame footprint test
     rest_pelvis: np.ndarray
     _reach: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = dataclasses.field(
         default_factory=dict)
@@ -142,34 +134,28 @@ def prepare_motion(motion: Motion, model: BodyModel, config: AlignConfig,
     kind = contact_kind(action)
     at_anchor = vertices[anchor]
     if kind == "none":
-        contact = np.zeros(len(at_anchor), dtype=bool)
         patch = np.zeros(0, dtype=np.int64)
     else:  # the buttocks sit on a seat; buttocks and back lie on a surface
         resting = reg.seat if kind == "seat" else reg.seat | reg.back
         low = float(at_anchor[resting, 2].min())
         patch = np.flatnonzero(resting & (at_anchor[:, 2] < low + 0.02))
-        level = (at_anchor[:, 2] > low - 0.03) & (at_anchor[:, 2] < low + 0.04)
-        contact = reg.seat | reg.back | (level & ~reg.feet)
     foot = np.flatnonzero(reg.feet)
     frames, ids = np.nonzero(vertices[:, foot, 2] < CONTACT_HEIGHT)
     planted = (frames, foot[ids])
     if len(frames) > 4000:  # a spread subset is as good a probe of the floor
         keep = np.linspace(0, len(frames) - 1, 4000).astype(int)
         planted = (frames[keep], foot[ids[keep]])
-    coarse = farthest_point_sampling(reg.rest_vertices, min(config.coarse_vertices,
-                                                            len(reg.rest_vertices)))
     capsules = _capsules(model)
     exempt = (np.zeros(len(capsules.radius), dtype=bool) if kind == "none"
               else capsules.exempt(SEATED_BONES) if kind == "seat"
               else np.ones(len(capsules.radius), dtype=bool))
     return PreparedMotion(
         motion=motion, action=action, anchor=int(anchor), vertices=vertices,
-        normals=_vertex_normals(vertices, model.proxy_faces).astype(np.float32),
         pelvis=pelvis, ref_xy=pelvis[anchor, :2].copy(), ref_angle=heading,
-        contact_vertices=contact, patch=patch, planted=planted,
+        patch=patch, planted=planted,
         capsule_axes=capsules.samples(posed.joints).astype(np.float32),
         capsule_radius=capsules.radius, capsule_exempt=exempt,
-        coarse_ids=np.asarray(coarse), rest_pelvis=rest_pelvis(model, motion.betas))
+        rest_pelvis=rest_pelvis(model, motion.betas))
 
 
 _CAPSULES: dict[int, tuple[BodyModel, Capsules]] = {}
@@ -608,13 +594,3 @@ def choose(pm: PreparedMotion, result: AlignResult, target: SceneObject, k: int,
     transforms = result.candidates.subset(np.sort(picked)).transforms(pm)
     return [Placement(T_scene_motion=t, target_id=target.id, anchor_frame=pm.anchor,
                       motion=pm.motion.transformed(t, pm.rest_pelvis)) for t in transforms]
-
-
-def describe_config(config: AlignConfig) -> dict[str, Any]:
-    return dataclasses.asdict(config)
-
-
-def default_model() -> BodyModel:
-    from humanise import body
-
-    return body.load("anny", dtype=torch.float32)
