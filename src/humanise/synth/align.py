@@ -53,6 +53,7 @@ from humanise.synth.body_volume import SEATED_BONES, Capsules, build_capsules
 from humanise.synth.targets import contact_kind
 
 REJECT_REASONS = ("no contact", "facing", "feet off the floor", "collision")
+REACH_LOOKAHEAD = 0.08  # metres the motion-bound pass looks beyond the capsules
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,7 +70,7 @@ class AlignConfig:
     ring_angles: int = 24
     yaws_free: int = 12
     yaws_facing: int = 7
-    coarse_frame_step: int = 4
+    coarse_frame_step: int = 6
 
 
 @dataclasses.dataclass
@@ -457,12 +458,15 @@ def collision_depth(pm: PreparedMotion, ps: PreparedScene, target: SceneObject |
     is not queried further (its value is then only known to exceed ``stop_at``).
 
     With ``reach`` (``[len(frames), len(sample_ids)]``: how far each sample moves between
-    that frame and the frames it stands for), also returns ``[C, len(frames)]`` bounds on
-    the deepest penetration the frames each frame stands for can have: the distance to the
+    that frame and the frames it stands for), also returns ``[C, len(frames), len(samples)]``
+    bounds on the deepest penetration each sample can have over the frames each frame
+    stands for: the distance to the
     scene changes no faster than the point moves, so ``radius - distance + reach`` bounds
     it. (Candidates dropped by ``stop_at`` keep partial bounds; they are rejected anyway.)"""
     depth = np.zeros(len(cand))
-    bounded = np.zeros((len(cand), len(frames)))  # per candidate and frame: the bound
+    # per candidate, frame and sample: the bound on the frames that frame stands for
+    bounded = np.zeros((len(cand), len(frames), len(sample_ids)) if reach is not None
+                       else (0, 0, 0))
     transforms = cand.transforms(pm)
     radius = pm.capsule_radius[sample_ids]
     exempt = (pm.capsule_exempt[sample_ids] if target is not None
@@ -472,8 +476,8 @@ def collision_depth(pm: PreparedMotion, ps: PreparedScene, target: SceneObject |
         groups.append((ps.tree_without(target), exempt))
     alive = np.ones(len(cand), dtype=bool)
     bound = float(radius.max()) + 1e-6
-    if reach is not None:
-        bound += float(reach.max())
+    if reach is not None:  # look a little farther; beyond, assume the scene is just there
+        bound += min(float(reach.max()), REACH_LOOKAHEAD)
     for row, t in enumerate(frames):
         idx = np.flatnonzero(alive)
         if not len(idx):
@@ -489,8 +493,11 @@ def collision_depth(pm: PreparedMotion, ps: PreparedScene, target: SceneObject |
             gap = radius[mask][None] - dist.reshape(len(idx), -1)
             depth[idx] = np.maximum(depth[idx], np.maximum(gap, 0.0).max(axis=1))
             if reach is not None:
-                slack = np.maximum(gap + reach[row, mask][None], 0.0).max(axis=1)
-                bounded[idx, row] = np.maximum(bounded[idx, row], slack)
+                columns = np.flatnonzero(mask)
+                # nothing within the look-ahead: the distance is at least ``bound``
+                floor_gap = np.where(np.isfinite(gap), gap, radius[mask][None] - bound)
+                bounded[idx[:, None], row, columns[None]] = np.maximum(
+                    floor_gap + reach[row, mask][None], 0.0)
         if stop_at is not None:
             alive &= depth <= stop_at
     return (depth, bounded) if reach is not None else depth  # type: ignore[return-value]
@@ -560,16 +567,17 @@ def evaluate(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
             bad = depth > config.collision_depth
             reasons["collision"] += int(bad.sum())
             alive[idx[bad]] = False
-            # 3: the full check, only over the frames whose bound could not decide
-            for k in np.flatnonzero(~bad & (bounded > config.collision_depth).any(axis=1)):
-                rows = np.flatnonzero(bounded[k] > config.collision_depth)
-                todo = np.flatnonzero(np.isin(owner, rows))
+            # 3: the full check, only for the frames and samples no bound could clear
+            unclear = bounded > config.collision_depth  # [c, rows, samples]
+            for k in np.flatnonzero(~bad & unclear.any(axis=(1, 2))):
                 one = cand.subset(idx[k:k + 1])
-                depth_k = collision_depth(pm, ps, target, one, todo, all_samples, config,
-                                          timing, stop_at=config.collision_depth)
-                if depth_k[0] > config.collision_depth:
-                    reasons["collision"] += 1
-                    alive[idx[k]] = False
+                for row in np.flatnonzero(unclear[k].any(axis=1)):
+                    depth_k = collision_depth(pm, ps, target, one, np.flatnonzero(owner == row),
+                                              np.flatnonzero(unclear[k, row]), config, timing)
+                    if depth_k[0] > config.collision_depth:
+                        reasons["collision"] += 1
+                        alive[idx[k]] = False
+                        break
         accepted = alive
     timing.total_s = time.perf_counter() - start
     timing.evaluated = count
