@@ -55,7 +55,7 @@ def pruning(out: Path, model, cases: int = 6) -> dict:
     for k in range(cases):
         scene = load_scene(out / "scenes" / f"{scenes[k % len(scenes)]}.npz")
         motion = load_motion(out / "motions" / f"{motions[(3 * k) % len(motions)]}.npz")
-        ps, pm = prepare_scene(scene), prepare_motion(motion, model, config)
+        ps, pm = prepare_scene(scene), prepare_motion(motion, model)
         targets = [o for o in scene.objects if usable(o, pm.action)]
         if not targets:
             continue

@@ -32,7 +32,7 @@ def chair_case(anny_model):
     scene, chair = chair_room()
     motion = procedural("sit", 2, model=anny_model, seat_height_m=chair.seat_height,
                         approach_m=0.0)
-    pm = prepare_motion(motion, anny_model, CONFIG)
+    pm = prepare_motion(motion, anny_model)
     ps = prepare_scene(scene)
     return scene, pm, ps, evaluate(pm, ps, scene.objects[1], CONFIG)
 
@@ -58,7 +58,7 @@ def test_a_seat_of_the_wrong_height_gives_no_contact(anny_model):
     scene, chair = chair_room()
     motion = procedural("sit", 2, model=anny_model, seat_height_m=chair.seat_height + 0.15,
                         approach_m=0.0)
-    result = evaluate(prepare_motion(motion, anny_model, CONFIG), prepare_scene(scene),
+    result = evaluate(prepare_motion(motion, anny_model), prepare_scene(scene),
                       scene.objects[1], CONFIG)
     assert not result.accepted.any() and result.reasons["no contact"] == len(result.candidates)
 
@@ -66,7 +66,7 @@ def test_a_seat_of_the_wrong_height_gives_no_contact(anny_model):
 def test_stand_up_places_its_first_frame_on_the_seat(anny_model):
     scene, chair = chair_room()
     motion = procedural("stand_up", 1, model=anny_model, seat_height_m=chair.seat_height)
-    pm = prepare_motion(motion, anny_model, CONFIG)
+    pm = prepare_motion(motion, anny_model)
     assert pm.anchor == 0
     result = evaluate(pm, prepare_scene(scene), scene.objects[1], CONFIG)
     assert result.accepted.any()
@@ -80,7 +80,7 @@ def test_no_accepted_walk_crosses_a_wall(anny_model):
     scene = room([(table, (0.0, 0.0), 0.0)], walls=[wall], size=6.0)
     target = scene.objects[-1]
     motion = procedural("walk", 5, model=anny_model)
-    pm = prepare_motion(motion, anny_model, CONFIG)
+    pm = prepare_motion(motion, anny_model)
     result = evaluate(pm, prepare_scene(scene), target, CONFIG)
     assert result.accepted.any() and result.reasons["collision"] > 0
     for moved in placed(pm, result):
@@ -93,7 +93,7 @@ def test_lie_down_on_a_bed_rests_on_it(anny_model):
     bed = kit.bed(np.random.default_rng(2))
     scene = room([(bed, (0.0, 0.0), 0.3)], size=6.0)
     motion = procedural("lie_down", 4, model=anny_model, surface_height_m=bed.seat_height)
-    pm = prepare_motion(motion, anny_model, CONFIG)
+    pm = prepare_motion(motion, anny_model)
     result = evaluate(pm, prepare_scene(scene), scene.objects[1], CONFIG)
     assert result.accepted.any()
     target = scene.objects[1]
@@ -111,7 +111,7 @@ def test_pruned_search_equals_the_exhaustive_check(anny_model, scene_seed, room_
                                                    motion_seed):
     scene = procedural_scene(scene_seed, room_type=room_type, points_per_m2=500.0)
     ps = prepare_scene(scene)
-    pm = prepare_motion(procedural(action, motion_seed, model=anny_model), anny_model, CONFIG)
+    pm = prepare_motion(procedural(action, motion_seed, model=anny_model), anny_model)
     targets = [o for o in scene.objects if usable(o, action)][:1]
     assert targets
     for target in targets:

@@ -150,7 +150,7 @@ def test_real_cmu_walk_in_the_real_living_room(realdata, anny_model):
     config = AlignConfig()
     walk = import_bvh(realdata / "cmu" / "131_02.bvh", anny_model, action="walk")
     scene = normalise(load(realdata / "living_room" / "living_room.glb"))
-    ps, pm = prepare_scene(scene), prepare_motion(walk, anny_model, config)
+    ps, pm = prepare_scene(scene), prepare_motion(walk, anny_model)
     for target in (o for o in scene.objects if usable(o, "walk")):
         result = evaluate(pm, ps, target, config)
         if result.accepted.any():

@@ -15,7 +15,6 @@ when the user's SMPL-X model files are present, and otherwise nominal SMPL-X T-p
 from __future__ import annotations
 
 import contextlib
-import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -24,13 +23,13 @@ import torch
 from scipy.spatial.transform import Rotation
 
 from humanise.body import skeleton
-from humanise.body.skeleton import PARENTS
 from humanise.body.types import BodyModel
 from humanise.errors import UserError
 from humanise.motion.footlock import lock_feet
 from humanise.motion.grounding import ground_on_floor
+from humanise.motion.io import open_npz
 from humanise.motion.resample import resample
-from humanise.motion.retarget import retarget
+from humanise.motion.retarget import global_from_local, retarget
 from humanise.motion.types import DEFAULT_FPS, Motion
 
 C = np.array(skeleton.Y_UP_TO_Z_UP)
@@ -50,14 +49,8 @@ NOMINAL_PELVIS = {"smplx": np.array([0.0031, -0.3514, 0.0120]),
 
 
 def _read(path: Path) -> dict[str, Any]:
-    if not path.is_file():
-        raise UserError("no such file", path)
-    try:
-        data = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, zipfile.BadZipFile) as err:
-        raise UserError(f"not a readable .npz file ({err})", path) from None
     out: dict[str, Any] = {}
-    with data:
+    with open_npz(path) as data:
         for key in ("trans", "root_orient", "pose_body", "poses", "betas",
                     "mocap_frame_rate", "mocap_framerate", "surface_model_type", "gender"):
             if key in data.files:
@@ -126,10 +119,7 @@ def import_amass(path: str | Path, model: BodyModel, *, betas: np.ndarray | None
     local = Rotation.from_rotvec(np.concatenate(
         [clip["root_orient"][:, None], clip["pose_body"].reshape(frames, 21, 3)], axis=1
     ).reshape(-1, 3)).as_matrix().reshape(frames, 22, 3, 3)
-    world = local.copy()
-    for j, p in enumerate(PARENTS):
-        if p >= 0:
-            world[:, j] = world[:, p] @ local[:, j]
+    world = global_from_local(local)
     exact = model.backend == "smplx"
     if exact:
         target_betas = np.zeros(model.num_betas)

@@ -82,7 +82,8 @@ def _arrays(motion: Motion) -> dict[str, np.ndarray]:
     }
 
 
-def _open_npz(path: Path) -> Any:
+def open_npz(path: Path) -> Any:
+    """An .npz opened without pickle; a missing or unreadable file is a UserError."""
     if not path.is_file():
         raise UserError("no such file", path)
     try:
@@ -93,7 +94,7 @@ def _open_npz(path: Path) -> Any:
 
 def is_humanise_motion(path: str | Path) -> bool:
     """Whether ``path`` is a motion in the project's format (not, e.g., an AMASS file)."""
-    with _open_npz(Path(path)) as data:
+    with open_npz(Path(path)) as data:
         return "format" in data.files and str(data["format"]) == FORMAT
 
 
@@ -109,7 +110,7 @@ def load_motion(path: str | Path, index: int = 0) -> Motion:
 def load_motions(path: str | Path) -> list[Motion]:
     """All samples in a motion file, as a list (one element for a one-sample file)."""
     path = Path(path)
-    with _open_npz(path) as data:
+    with open_npz(path) as data:
         missing = [k for k in _REQUIRED if k not in data.files]
         if missing:
             raise UserError(f"not a humanise motion file: missing {', '.join(missing)}", path)

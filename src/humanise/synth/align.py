@@ -52,7 +52,6 @@ from humanise.scene.types import Scene, SceneObject
 from humanise.synth.body_volume import SEATED_BONES, Capsules, build_capsules
 from humanise.synth.targets import contact_kind
 
-REJECT_REASONS = ("no contact", "facing", "feet off the floor", "collision")
 REACH_LOOKAHEAD = 0.08  # metres the motion-bound pass looks beyond the capsules
 
 
@@ -121,7 +120,7 @@ def _heading(motion_rotvec: np.ndarray, pelvis: np.ndarray, neck: np.ndarray) ->
     return float(np.arctan2(forward[1], forward[0]))
 
 
-def prepare_motion(motion: Motion, model: BodyModel, config: AlignConfig,
+def prepare_motion(motion: Motion, model: BodyModel,
                    action: str | None = None) -> PreparedMotion:
     action = action or motion.action or "walk"
     posed = pose(motion, model, "proxy")

@@ -83,7 +83,7 @@ def run_pair(out: Path, scene_id: str, motion_id: str, config: dict[str, Any]) -
     motion_file = out / "motions" / f"{motion_id}.npz"
     motion = _cached(f"motion:{motion_file}", lambda: load_motion(motion_file))
     prepared = _cached(f"pm:{motion_file}",
-                       lambda: prepare_motion(motion, model, align, motion.action))
+                       lambda: prepare_motion(motion, model, motion.action))
     rng = pair_rng(config["seed"], scene_id, motion_id)
     k = int(config["per_pair"])
     reasons: Counter[str] = Counter()

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+from collections.abc import Callable
 from pathlib import Path
 
 from tqdm import tqdm
@@ -106,19 +107,21 @@ def prepare_inputs(scenes: list[Item], motions: list[Item], out: Path, model: Bo
     """Write the dataset's scene and motion files; return the ids that made it and the
     bad inputs (``{"kind", "id", "origin", "reason"}``)."""
     bad: list[dict] = []
-    good_scenes, good_motions = [], []
-    for item in tqdm(scenes, desc="scenes", unit="scene", leave=False):
-        try:
-            prepare_scene_file(item, out, points_per_m2)
-            good_scenes.append(item.id)
-        except (UserError, ValueError, OSError) as err:
-            bad.append({"kind": "scene", "id": item.id, "origin": item.origin,
-                        "reason": str(err)})
-    for item in tqdm(motions, desc="motions", unit="clip", leave=False):
-        try:
-            prepare_motion_file(item, out, model)
-            good_motions.append(item.id)
-        except (UserError, ValueError, OSError) as err:
-            bad.append({"kind": "motion", "id": item.id, "origin": item.origin,
-                        "reason": str(err)})
+
+    def prepare_all(items: list[Item], kind: str, unit: str,
+                    prepare: Callable[[Item], Path]) -> list[str]:
+        good = []
+        for item in tqdm(items, desc=f"{kind}s", unit=unit, leave=False):
+            try:
+                prepare(item)
+                good.append(item.id)
+            except (UserError, ValueError, OSError) as err:
+                bad.append({"kind": kind, "id": item.id, "origin": item.origin,
+                            "reason": str(err)})
+        return good
+
+    good_scenes = prepare_all(scenes, "scene", "scene",
+                              lambda item: prepare_scene_file(item, out, points_per_m2))
+    good_motions = prepare_all(motions, "motion", "clip",
+                               lambda item: prepare_motion_file(item, out, model))
     return good_scenes, good_motions, bad
