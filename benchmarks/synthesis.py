@@ -25,8 +25,9 @@ from humanise import body
 from humanise.data import open_dataset
 from humanise.motion import load_motion
 from humanise.scene import load_scene
-from humanise.synth.align import AlignConfig, evaluate, prepare_motion, prepare_scene
+from humanise.synth.align import AlignConfig, evaluate, prepare_scene
 from humanise.synth.pipeline import SynthConfig, synthesize
+from humanise.synth.prepared import prepare_motion
 from humanise.synth.shard import read_stats
 from humanise.synth.targets import usable
 
@@ -37,7 +38,7 @@ def shard_stats(out: Path) -> list[dict]:
 
 def run(config: SynthConfig, out: Path, workers: int, inputs_from: Path | None) -> float:
     if inputs_from is not None:
-        for sub in ("scenes", "motions"):
+        for sub in ("scenes", "motions", "prepared"):
             shutil.copytree(inputs_from / sub, out / sub)
     start = time.perf_counter()
     synthesize(config, out, workers=workers, progress=False)

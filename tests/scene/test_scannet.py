@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 
 from humanise.errors import UserError
+from humanise.geometry.mesh_sampling import vertex_normals
 from humanise.scene.boxes import front_from_yaw
 from humanise.scene.labels import LabelMap, nyu40_id
 from humanise.scene.ply import read_ply, write_ply
-from humanise.scene.scannet import export_scannet, load_scannet, scannet_files, vertex_normals
+from humanise.scene.scannet import export_scannet, load_scannet, scannet_files
 from humanise.scene.types import Scene, SceneObject
 
 SPACING = 0.02

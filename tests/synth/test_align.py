@@ -10,7 +10,8 @@ from humanise.motion.measures import pose
 from humanise.motion.procedural import procedural
 from humanise.scene import procedural as procedural_scene
 from humanise.scene.procedural import furniture as kit
-from humanise.synth.align import AlignConfig, evaluate, prepare_motion, prepare_scene
+from humanise.synth.align import AlignConfig, evaluate, prepare_scene
+from humanise.synth.prepared import prepare_motion
 from humanise.synth.targets import usable
 from tests.synth.scenes import room
 

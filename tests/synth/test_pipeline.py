@@ -16,8 +16,9 @@ from humanise.data import open_dataset
 from humanise.data.report import report
 from humanise.errors import UserError
 from humanise.motion import Motion, load_motion, save_motion
-from humanise.synth.align import AlignConfig, evaluate, prepare_motion, prepare_scene
+from humanise.synth.align import AlignConfig, evaluate, prepare_scene
 from humanise.synth.pipeline import CRASH_ENV, SynthConfig, synthesize
+from humanise.synth.prepared import prepare_motion
 from humanise.synth.targets import usable
 
 CONFIG = SynthConfig(scenes="procedural:3", motions="procedural:8", points_per_m2=400.0)
@@ -98,6 +99,50 @@ def test_a_killed_run_resumes_with_nothing_lost_or_duplicated(reference, tmp_pat
     second = subprocess.run(args, capture_output=True, text=True, timeout=600)
     assert second.returncode == 0, second.stderr
     same_dataset(out, target)
+
+
+def test_a_worker_redoes_a_pair_from_numpy_files_alone(reference, tmp_path):
+    out, _ = reference
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    shard = next(p for p in sorted((copy / "shards").rglob("*.npz"))
+                 if "sit" in p.name or "lie" in p.name)  # a pair with exempt body parts
+    shard.unlink()
+    config = json.loads((copy / "manifest.json").read_text())["config"]
+    code = ("import json, sys; from pathlib import Path; "
+            "from humanise.synth.shard import run_pair; "
+            f"run_pair(Path({str(copy)!r}), {shard.parent.name!r}, {shard.stem!r}, "
+            f"json.loads({json.dumps(config)!r})); "
+            "print(sorted(m for m in ('torch', 'anny', 'warp') if m in sys.modules))")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "[]"  # no body model in the worker
+    same_dataset(out, copy)
+
+
+def test_prepared_motions_round_trip(reference, tmp_path):
+    from humanise import body
+    from humanise.scene import load_scene
+    from humanise.synth.prepared import load_prepared, save_prepared
+
+    out, _ = reference
+    motion = load_motion(out / "motions" / "sit_00000.npz")
+    fresh = prepare_motion(motion, body.load("anny"))
+    save_prepared(fresh, tmp_path / "p.npz")
+    loaded = load_prepared(tmp_path / "p.npz", motion)
+    scene = load_scene(out / "scenes" / "proc0000.npz")
+    ps = prepare_scene(scene)
+    target = next(o for o in scene.objects if usable(o, "sit"))
+    a, b = evaluate(fresh, ps, target, AlignConfig()), evaluate(loaded, ps, target, AlignConfig())
+    assert len(a.accepted) > 0
+    np.testing.assert_array_equal(a.accepted, b.accepted)
+    assert a.reasons == b.reasons
+    with pytest.raises(UserError, match="prepared motion"):
+        load_prepared(tmp_path / "p.npz", motion.slice(0, 20))
+    (tmp_path / "bad.npz").write_bytes(b"not a zip")
+    with pytest.raises(UserError, match="bad.npz"):
+        load_prepared(tmp_path / "bad.npz", motion)
 
 
 def test_bad_inputs_are_counted_not_fatal(reference, tmp_path):

@@ -7,23 +7,39 @@ package) or ``smplx`` (the user's own SMPL-X model files, see ``humanise.body.sm
 from __future__ import annotations
 
 import functools
-
-import torch
+from typing import TYPE_CHECKING, Any
 
 from humanise.body.skeleton import JOINT_NAMES, NUM_BODY_JOINTS, NUM_JOINTS, PARENTS
-from humanise.body.types import BodyModel, BodyOutput, LevelOfDetail
 from humanise.errors import UserError
+
+if TYPE_CHECKING:
+    import torch
+
+    from humanise.body.types import BodyModel, BodyOutput, LevelOfDetail
 
 BACKENDS = ("anny", "smplx")
 
 
+def __getattr__(name: str) -> Any:
+    # torch loads only when a model is used: the skeleton tables (and the synthesis
+    # workers, which need only them) stay light
+    if name in ("BodyModel", "BodyOutput", "LevelOfDetail"):
+        from humanise.body import types
+
+        return getattr(types, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 def load(
-    backend: str = "anny", device: str | torch.device = "cpu", dtype: torch.dtype = torch.float32
+    backend: str = "anny", device: str | torch.device = "cpu", dtype: torch.dtype | None = None
 ) -> BodyModel:
-    """Load a body model. Models are cached per (backend, device, dtype) in the process."""
+    """Load a body model (float32 unless ``dtype``). Models are cached per (backend, device,
+    dtype) in the process."""
+    import torch
+
     if backend not in BACKENDS:
         raise UserError(f"unknown body backend {backend!r}; choose one of {', '.join(BACKENDS)}")
-    return _load_cached(backend, str(torch.device(device)), dtype)
+    return _load_cached(backend, str(torch.device(device)), dtype or torch.float32)
 
 
 @functools.lru_cache(maxsize=8)
@@ -39,6 +55,8 @@ def _load_cached(backend: str, device: str, dtype: torch.dtype) -> BodyModel:
 
 def rest_height(model: BodyModel, betas: torch.Tensor | None = None) -> float:
     """Standing height in metres: the vertical extent of the rest-pose mesh."""
+    import torch
+
     batch = 1
     zeros = torch.zeros(batch, 3, dtype=model.dtype, device=model.device)
     with torch.no_grad():

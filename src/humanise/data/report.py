@@ -30,6 +30,7 @@ from tqdm import tqdm
 from humanise.body.regions import regions
 from humanise.body.types import BodyModel
 from humanise.data.dataset import Dataset
+from humanise.geometry.mesh_sampling import vertex_normals
 from humanise.io_utils import atomic_path, write_text_atomic
 from humanise.motion.measures import CONTACT_HEIGHT, foot_skating, pose
 from humanise.scene.normalise import FLOOR
@@ -37,12 +38,6 @@ from humanise.scene.normalise import FLOOR
 FRAME_STEP = 3
 INSIDE_RANGE = 0.15
 PENETRATION_DEPTH = 0.02
-
-
-def _vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    from humanise.synth.align import _vertex_normals as normals
-
-    return normals(vertices[None], faces)[0]
 
 
 def sample_quality(record: dict[str, Any], scene_points: np.ndarray, target_points: np.ndarray,
@@ -63,7 +58,7 @@ def sample_quality(record: dict[str, Any], scene_points: np.ndarray, target_poin
             continue
         pts = scene_points[near]
         dist, nn = cKDTree(v).query(pts, k=1)
-        normals = _vertex_normals(v, model.proxy_faces)
+        normals = vertex_normals(v, model.proxy_faces)
         inside = (np.sum((pts - v[nn]) * normals[nn], axis=-1) < 0) & (dist < INSIDE_RANGE)
         depths.append(float(dist[inside].mean()) if inside.any() else 0.0)
         penetrating += bool((dist[inside] > PENETRATION_DEPTH).any())

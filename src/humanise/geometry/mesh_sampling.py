@@ -1,4 +1,4 @@
-"""Sampling points on triangle meshes, area-weighted."""
+"""Triangle meshes: area-weighted surface sampling and vertex normals."""
 
 from __future__ import annotations
 
@@ -37,3 +37,17 @@ def sample_surface(
     normals = np.cross(b - a, c - a)
     normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
     return points, face_ids, normals
+
+
+def vertex_normals(vertices: Float[np.ndarray, "V 3"],
+                   faces: Int[np.ndarray, "F 3"]) -> Float[np.ndarray, "V 3"]:
+    """``[V, 3]`` area-weighted unit vertex normals (zero for vertices on no face)."""
+    a, b, c = (vertices[faces[:, i]] for i in range(3))
+    face_normals = np.cross(b - a, c - a)  # length = twice the area: the weighting we want
+    normals = np.zeros_like(vertices, dtype=np.float64)
+    for corner in range(3):
+        for axis in range(3):
+            normals[:, axis] += np.bincount(faces[:, corner], face_normals[:, axis],
+                                            minlength=len(vertices))
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return np.divide(normals, length, out=np.zeros_like(normals), where=length > 1e-20)

@@ -21,6 +21,7 @@ import numpy as np
 from jaxtyping import Float, Int
 
 from humanise.errors import UserError
+from humanise.geometry.mesh_sampling import vertex_normals
 from humanise.io_utils import write_text_atomic
 from humanise.scene.boxes import FRONTED, box_size_in_yaw, estimate_front, fit_box
 from humanise.scene.labels import LabelMap, nyu40_name
@@ -173,20 +174,6 @@ def object_from_points(object_id: int, label: str, nyu40: int,
     return SceneObject(id=int(object_id), label=label, nyu40=int(nyu40), center=center,
                        size=size, yaw=float(yaw), point_indices=np.asarray(indices, np.int64),
                        front=front)
-
-
-def vertex_normals(vertices: Float[np.ndarray, "V 3"],
-                   faces: Int[np.ndarray, "F 3"]) -> Float[np.ndarray, "V 3"]:
-    """``[V, 3]`` area-weighted unit vertex normals (zero for vertices on no face)."""
-    a, b, c = (vertices[faces[:, i]] for i in range(3))
-    face_normals = np.cross(b - a, c - a)  # length = twice the area: the weighting we want
-    normals = np.zeros_like(vertices, dtype=np.float64)
-    for corner in range(3):
-        for axis in range(3):
-            normals[:, axis] += np.bincount(faces[:, corner], face_normals[:, axis],
-                                            minlength=len(vertices))
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
-    return np.divide(normals, length, out=np.zeros_like(normals), where=length > 1e-20)
 
 
 def export_scannet(scene: Scene, out_dir: str | Path, scene_id: str | None = None) -> Path:

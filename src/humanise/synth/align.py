@@ -13,8 +13,9 @@ target object, candidate placements (positions x yaws, all at once) are accepted
   the pelvis ends ``ring`` metres from the target's footprint, facing it within
   ``facing_deg``;
 - **support**: wherever a foot is planted in the clip (foot vertices within 2 cm of its
-  floor) the scene's floor lies under it within ``support`` of the placement's floor height,
-  taken from the floor points nearby (a floor height map), so uneven scans work;
+  floor, one probe per 2 cm square of ground they cover) the scene's floor lies under it
+  within ``support`` of the placement's floor height, taken from the floor points nearby
+  (a floor height map), so uneven scans work;
 - **collision**: along the whole clip no scene point (floor excepted) lies more than
   ``collision_depth`` inside the body, in 3D: the body's volume is a chain of capsules
   fitted to the proxy mesh (``body_volume``), and a k-d tree over the scene gives the
@@ -22,13 +23,13 @@ target object, candidate placements (positions x yaws, all at once) are accepted
   parts that must touch it (pelvis, spine and thighs on a seat; the whole body lying down).
 
 Evaluation runs coarse to fine with early rejection: the cheap anchor-frame checks first,
-then support, then collision on every other ``coarse_frame_step``-th frame for a quarter of
-the capsule samples, then on every ``coarse_frame_step``-th frame for all of them, where a
-candidate is also accepted outright when even the frames in between cannot penetrate (the
-distance to the scene changes no faster than a sample moves), then, for the rest, on
-every frame that such a bound could not clear. Each stage rejects only what fails the full
-definition and accepts only what a bound proves passes it, so the accepted set equals that
-of ``exhaustive=True`` (tested).
+then support, then collision on every ``coarse_frame_step``-th frame for a quarter of
+the capsule samples (a quick look that rejects the clear collisions), then the whole clip
+through ``sweep``: spheres over spans of frames and sets of samples, known in the clip's
+own frame, are cleared with one k-d tree query each where the scene is far enough away,
+and only what no sphere clears gets the exact per-sample test. Each stage rejects only what
+fails the full definition and accepts only what a bound proves passes it, so the accepted
+set equals that of ``exhaustive=True`` (tested).
 """
 
 from __future__ import annotations
@@ -38,21 +39,16 @@ import time
 from collections import Counter
 
 import numpy as np
-import scipy.sparse
 from scipy.spatial import cKDTree
-from scipy.spatial.transform import Rotation
 
-from humanise.body.regions import regions
-from humanise.body.types import BodyModel
-from humanise.motion.measures import CONTACT_HEIGHT, pose, rest_pelvis
 from humanise.motion.types import Motion
-from humanise.scene.normalise import floor_points
+from humanise.scene.normalise import FLOOR, floor_points
 from humanise.scene.surfaces import support_height
 from humanise.scene.types import Scene, SceneObject
-from humanise.synth.body_volume import SEATED_BONES, Capsules, build_capsules
-from humanise.synth.targets import contact_kind
+from humanise.synth.prepared import PreparedMotion
+from humanise.synth.sweep import place
 
-REACH_LOOKAHEAD = 0.08  # metres the motion-bound pass looks beyond the capsules
+SURFACE_BAND = 0.03  # metres: a seat's points lie this close to its level
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,117 +65,7 @@ class AlignConfig:
     ring_angles: int = 24
     yaws_free: int = 12
     yaws_facing: int = 7
-    coarse_frame_step: int = 6
-
-
-@dataclasses.dataclass
-class PreparedMotion:
-    """A clip posed once in its own frame, with what the checks need."""
-
-    motion: Motion
-    action: str
-    anchor: int
-    vertices: np.ndarray  # [T, V, 3] proxy vertices, float32
-    pelvis: np.ndarray  # [T, 3]
-    ref_xy: np.ndarray  # [2] the anchor frame's pelvis
-    ref_angle: float  # the anchor frame's heading (radians from +x)
-    patch: np.ndarray  # [P] vertex ids resting on the target at the anchor frame
-    planted: tuple[np.ndarray, np.ndarray]  # (frames, vertex ids) of planted foot vertices
-    capsule_axes: np.ndarray  # [T, S, 3] samples along the bones' axes
-    capsule_radius: np.ndarray  # [S]
-    capsule_exempt: np.ndarray  # [S] bool: may touch the target (sit, stand up, lie down)
-    rest_pelvis: np.ndarray
-    _reach: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = dataclasses.field(
-        default_factory=dict)
-
-    def coarse_reach(self, step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        if step not in self._reach:
-            self._reach[step] = _coarse_reach(self.capsule_axes.astype(np.float64),
-                                              self.anchor, step)
-        return self._reach[step]
-
-
-def _vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Area-weighted vertex normals ``[T, V, 3]`` of a mesh sequence."""
-    frames, count = vertices.shape[:2]
-    a, b, c = (vertices[:, faces[:, k]] for k in range(3))
-    face_normals = np.cross(b - a, c - a)  # [T, F, 3], length = twice the area
-    rows = faces.reshape(-1)
-    cols = np.repeat(np.arange(len(faces)), 3)
-    incidence = scipy.sparse.csr_matrix((np.ones(len(rows)), (rows, cols)),
-                                        shape=(count, len(faces)))
-    stacked = face_normals.transpose(1, 0, 2).reshape(len(faces), frames * 3)
-    normals = (incidence @ stacked).reshape(count, frames, 3).transpose(1, 0, 2)
-    return normals / np.maximum(np.linalg.norm(normals, axis=-1, keepdims=True), 1e-12)
-
-
-def _heading(motion_rotvec: np.ndarray, pelvis: np.ndarray, neck: np.ndarray) -> float:
-    forward = Rotation.from_rotvec(motion_rotvec).apply([0.0, -1.0, 0.0])
-    if np.hypot(forward[0], forward[1]) < 0.5:  # lying: use the head's direction
-        forward = neck - pelvis
-    return float(np.arctan2(forward[1], forward[0]))
-
-
-def prepare_motion(motion: Motion, model: BodyModel,
-                   action: str | None = None) -> PreparedMotion:
-    action = action or motion.action or "walk"
-    posed = pose(motion, model, "proxy")
-    vertices = posed.vertices.astype(np.float32)
-    anchor = motion.anchor_frame if action == motion.action else (
-        0 if action == "stand_up" else motion.num_frames - 1)
-    reg = regions(model, "proxy")
-    pelvis = posed.joints[:, 0]
-    neck = posed.joints[anchor, 12]
-    heading = _heading(motion.global_orient[anchor].astype(np.float64), pelvis[anchor], neck)
-    kind = contact_kind(action)
-    at_anchor = vertices[anchor]
-    if kind == "none":
-        patch = np.zeros(0, dtype=np.int64)
-    else:  # the buttocks sit on a seat; buttocks and back lie on a surface
-        resting = reg.seat if kind == "seat" else reg.seat | reg.back
-        low = float(at_anchor[resting, 2].min())
-        patch = np.flatnonzero(resting & (at_anchor[:, 2] < low + 0.02))
-    foot = np.flatnonzero(reg.feet)
-    frames, ids = np.nonzero(vertices[:, foot, 2] < CONTACT_HEIGHT)
-    planted = (frames, foot[ids])
-    if len(frames) > 4000:  # a spread subset is as good a probe of the floor
-        keep = np.linspace(0, len(frames) - 1, 4000).astype(int)
-        planted = (frames[keep], foot[ids[keep]])
-    capsules = _capsules(model)
-    exempt = (np.zeros(len(capsules.radius), dtype=bool) if kind == "none"
-              else capsules.exempt(SEATED_BONES) if kind == "seat"
-              else np.ones(len(capsules.radius), dtype=bool))
-    return PreparedMotion(
-        motion=motion, action=action, anchor=int(anchor), vertices=vertices,
-        pelvis=pelvis, ref_xy=pelvis[anchor, :2].copy(), ref_angle=heading,
-        patch=patch, planted=planted,
-        capsule_axes=capsules.samples(posed.joints).astype(np.float32),
-        capsule_radius=capsules.radius, capsule_exempt=exempt,
-        rest_pelvis=rest_pelvis(model, motion.betas))
-
-
-_CAPSULES: dict[int, tuple[BodyModel, Capsules]] = {}
-
-
-def _capsules(model: BodyModel) -> Capsules:
-    if id(model) not in _CAPSULES or _CAPSULES[id(model)][0] is not model:
-        _CAPSULES[id(model)] = (model, build_capsules(model))
-    return _CAPSULES[id(model)][1]
-
-
-def _coarse_reach(axes: np.ndarray, anchor: int, step: int
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Frames every ``step`` (with the anchor and the last); per such frame and axis sample,
-    the farthest the sample gets over the frames nearest to it ``[F, S]``; and which of
-    those frames each clip frame is nearest to ``[T]``."""
-    count = len(axes)
-    frames = np.unique(np.concatenate([[anchor], np.arange(0, count, step), [count - 1]]))
-    owner = np.abs(np.arange(count)[:, None] - frames[None]).argmin(axis=1)
-    reach = np.zeros((len(frames), axes.shape[1]))
-    for row, t in enumerate(frames):
-        moved = np.linalg.norm(axes[owner == row] - axes[t][None], axis=-1)
-        reach[row] = moved.max(axis=0)
-    return frames, reach, owner
+    coarse_frame_step: int = 12  # the quick look's frame spacing
 
 
 @dataclasses.dataclass
@@ -196,11 +82,12 @@ class FloorMap:
         idx = np.floor((points[:, :2] - origin) / cell).astype(int)
         shape = idx.max(axis=0) + 2
         flat = idx[:, 0] * shape[1] + idx[:, 1]
-        order = np.argsort(flat)
-        flat, z = flat[order], points[order, 2]
-        cells, starts = np.unique(flat, return_index=True)
+        order = np.lexsort((points[:, 2], flat))  # by cell, then by height
+        flat, z = flat[order], points[order, 2].astype(np.float64)
+        cells, starts, counts = np.unique(flat, return_index=True, return_counts=True)
         heights = np.full(shape[0] * shape[1], np.nan)
-        heights[cells] = [np.median(chunk) for chunk in np.split(z, starts[1:])]
+        # each cell's median: the middle height, or the mean of the middle two
+        heights[cells] = (z[starts + (counts - 1) // 2] + z[starts + counts // 2]) / 2.0
         grid = heights.reshape(shape)
         # fill one-cell holes (sparse scans) from the neighbours
         padded = np.pad(grid, 1, constant_values=np.nan)
@@ -215,12 +102,15 @@ class FloorMap:
         grid = np.where(np.isnan(grid) & (np.sum(~np.isnan(stack), axis=0) >= 3), filled, grid)
         return cls(origin=origin, cell=cell, heights=grid)
 
+    def __post_init__(self) -> None:
+        # a NaN border takes every point outside the grid
+        self._padded = np.pad(self.heights, 1, constant_values=np.nan)
+
     def at(self, xy: np.ndarray) -> np.ndarray:
-        idx = np.floor((xy - self.origin) / self.cell).astype(int)
-        inside = ((idx >= 0) & (idx < np.array(self.heights.shape))).all(axis=-1)
-        out = np.full(xy.shape[:-1], np.nan)
-        out[inside] = self.heights[idx[inside, 0], idx[inside, 1]]
-        return out
+        idx = np.nan_to_num(np.floor((xy - self.origin) / self.cell), nan=-1.0)
+        i = np.clip(idx[..., 0], -1, self.heights.shape[0]).astype(np.intp) + 1
+        j = np.clip(idx[..., 1], -1, self.heights.shape[1]).astype(np.intp) + 1
+        return self._padded[i, j]
 
 
 @dataclasses.dataclass
@@ -231,9 +121,8 @@ class PreparedScene:
     tree: cKDTree  # over the solid points
     _target_trees: dict[int, tuple[cKDTree, np.ndarray]] = dataclasses.field(
         default_factory=dict)
-    _footprint_trees: dict[int, tuple[np.ndarray, cKDTree]] = dataclasses.field(
+    _surfaces: dict[int, tuple[float, cKDTree] | None] = dataclasses.field(
         default_factory=dict)
-    _surfaces: dict[int, float | None] = dataclasses.field(default_factory=dict)
 
     def tree_without(self, target: SceneObject) -> cKDTree:
         """The collision tree without the target's points (for the contact vertices)."""
@@ -242,25 +131,23 @@ class PreparedScene:
             self._target_trees[target.id] = (cKDTree(self.scene.points[keep]), keep)
         return self._target_trees[target.id][0]
 
-    def surface_height(self, target: SceneObject) -> float | None:
-        """Its seat / lying surface: the dominant upward level of its points."""
+    def surface(self, target: SceneObject) -> tuple[float, cKDTree] | None:
+        """Its seat / lying surface (the dominant upward level of its points) and a 2D tree
+        over its points within ``SURFACE_BAND`` of that level."""
         if target.id not in self._surfaces:
-            self._surfaces[target.id] = support_height(self.scene, target)
+            height = support_height(self.scene, target)
+            if height is None:
+                self._surfaces[target.id] = None
+            else:
+                pts = self.scene.points[target.point_indices]
+                level = pts[np.abs(pts[:, 2] - height) < SURFACE_BAND]
+                self._surfaces[target.id] = (height, cKDTree(level[:, :2]))
         return self._surfaces[target.id]
-
-    def footprint_tree(self, target: SceneObject) -> tuple[np.ndarray, cKDTree]:
-        """The target's points and a 2D tree over their xy."""
-        if target.id not in self._footprint_trees:
-            pts = self.scene.points[target.point_indices]
-            self._footprint_trees[target.id] = (pts, cKDTree(pts[:, :2]))
-        return self._footprint_trees[target.id]
 
 
 def prepare_scene(scene: Scene) -> PreparedScene:
     floor = floor_points(scene)
     floor_map = FloorMap.from_points(floor)
-    from humanise.scene.normalise import FLOOR
-
     labelled_floor = scene.semantic_ids == FLOOR
     if labelled_floor.any():
         solid = ~labelled_floor
@@ -298,11 +185,7 @@ class Candidates:
 
 def _place(points: np.ndarray, transforms: np.ndarray) -> np.ndarray:
     """Points ``[..., 3]`` (motion frame) under each transform: ``[C, ..., 3]``."""
-    rot = transforms[:, :3, :3].astype(np.float32)
-    shift = transforms[:, :3, 3].astype(np.float32)
-    flat = points.reshape(-1, 3)
-    out = np.einsum("cij,nj->cni", rot, flat) + shift[:, None]
-    return out.reshape((len(transforms),) + points.shape)
+    return place(points, transforms[:, :3, :3], transforms[:, :3, 3])
 
 
 def _footprint_distance(obj: SceneObject, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -372,12 +255,11 @@ def _placement_floor(pm: PreparedMotion, ps: PreparedScene, theta: np.ndarray,
                      xy: np.ndarray) -> np.ndarray:
     """The floor height of each placement: the median floor under the clip's planted feet
     (a spread subset of them), or under the anchor pelvis when no foot is planted."""
-    frames, ids = pm.planted
     flat = Candidates(theta, xy, np.zeros(len(theta)))
-    if len(frames) == 0:
+    if len(pm.planted) == 0:
         return ps.floor.at(xy)
-    pick = np.linspace(0, len(frames) - 1, min(len(frames), 64)).astype(int)
-    feet = _place(pm.vertices[frames[pick], ids[pick]], flat.transforms(pm))
+    pick = np.linspace(0, len(pm.planted) - 1, min(len(pm.planted), 64)).astype(int)
+    feet = _place(pm.planted[pick], flat.transforms(pm))
     heights = ps.floor.at(feet[..., :2])
     with np.errstate(all="ignore"):
         known = np.isfinite(heights).sum(axis=1)
@@ -394,16 +276,14 @@ class Timing:
 
 
 def _seat_under(ps: PreparedScene, target: SceneObject, xy: np.ndarray,
-                radius: float = 0.08, band: float = 0.03) -> tuple[float, np.ndarray]:
-    """The target's seat (or lying surface) height, its dominant upward level, and per
-    query whether that surface lies under ``xy`` (its points within ``radius``)."""
-    height = ps.surface_height(target)
-    if height is None:
+                radius: float = 0.08) -> tuple[float, np.ndarray]:
+    """The target's seat (or lying surface) height and per query whether that surface
+    lies under ``xy`` (at least 3 of its points within ``radius``)."""
+    surface = ps.surface(target)
+    if surface is None:
         return float("nan"), np.zeros(len(xy), dtype=bool)
-    pts, tree2d = ps.footprint_tree(target)
-    under = np.array([int(np.sum(np.abs(pts[hits, 2] - height) < band)) >= 3 if hits else False
-                      for hits in tree2d.query_ball_point(xy, radius)], dtype=bool)
-    return height, under
+    height, tree2d = surface
+    return height, tree2d.query_ball_point(xy, radius, return_length=True) >= 3
 
 
 def check_contact(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
@@ -421,13 +301,13 @@ def check_contact(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
         front = np.arctan2(target.front[1], target.front[0])
         facing_ok = _angle_diff(heading, front) <= np.radians(config.facing_deg)
     transforms = cand.transforms(pm)
-    patch = _place(pm.vertices[pm.anchor, pm.patch], transforms)  # [C, P, 3]
+    patch = _place(pm.anchor_vertices[pm.patch], transforms)  # [C, P, 3]
     centre = patch[..., :2].mean(axis=1)
     low = patch[..., 2].min(axis=1)
     surface, under = _seat_under(ps, target, centre)
     contact = under & (np.abs(low - surface) <= config.seat_contact)
     if pm.action == "lie_down":
-        body = _place(pm.vertices[pm.anchor], transforms)
+        body = _place(pm.anchor_vertices, transforms)
         dist, _ = _footprint_distance(target, body[..., :2].reshape(-1, 2))
         inside = (dist.reshape(count, -1) <= 0.05).mean(axis=1)
         contact &= inside >= config.inside_share
@@ -436,10 +316,9 @@ def check_contact(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
 
 def check_support(pm: PreparedMotion, ps: PreparedScene, cand: Candidates,
                   config: AlignConfig) -> np.ndarray:
-    frames, ids = pm.planted
-    if len(frames) == 0:
+    if len(pm.planted) == 0:
         return np.isfinite(cand.z)
-    feet = _place(pm.vertices[frames, ids], cand.transforms(pm))  # [C, M, 3]
+    feet = _place(pm.planted, cand.transforms(pm))  # [C, M, 3]
     floor = ps.floor.at(feet[..., :2])
     ok = np.abs(floor - cand.z[:, None]) <= config.support  # NaN: no floor there
     return ok.all(axis=1) & np.isfinite(cand.z)
@@ -448,24 +327,13 @@ def check_support(pm: PreparedMotion, ps: PreparedScene, cand: Candidates,
 def collision_depth(pm: PreparedMotion, ps: PreparedScene, target: SceneObject | None,
                     cand: Candidates, frames: np.ndarray, sample_ids: np.ndarray,
                     config: AlignConfig, timing: Timing | None = None,
-                    stop_at: float | None = None,
-                    reach: np.ndarray | None = None) -> np.ndarray:
+                    stop_at: float | None = None) -> np.ndarray:
     """The deepest penetration of a scene point into the body's capsules, per candidate,
     over ``frames`` x capsule axis samples ``sample_ids`` (see ``body_volume``).
 
     With ``stop_at``, frames are visited in order and a candidate already deeper than it
-    is not queried further (its value is then only known to exceed ``stop_at``).
-
-    With ``reach`` (``[len(frames), len(sample_ids)]``: how far each sample moves between
-    that frame and the frames it stands for), also returns ``[C, len(frames), len(samples)]``
-    bounds on the deepest penetration each sample can have over the frames each frame
-    stands for: the distance to the
-    scene changes no faster than the point moves, so ``radius - distance + reach`` bounds
-    it. (Candidates dropped by ``stop_at`` keep partial bounds; they are rejected anyway.)"""
+    is not queried further (its value is then only known to exceed ``stop_at``)."""
     depth = np.zeros(len(cand))
-    # per candidate, frame and sample: the bound on the frames that frame stands for
-    bounded = np.zeros((len(cand), len(frames), len(sample_ids)) if reach is not None
-                       else (0, 0, 0))
     transforms = cand.transforms(pm)
     radius = pm.capsule_radius[sample_ids]
     exempt = (pm.capsule_exempt[sample_ids] if target is not None
@@ -475,9 +343,7 @@ def collision_depth(pm: PreparedMotion, ps: PreparedScene, target: SceneObject |
         groups.append((ps.tree_without(target), exempt))
     alive = np.ones(len(cand), dtype=bool)
     bound = float(radius.max()) + 1e-6
-    if reach is not None:  # look a little farther; beyond, assume the scene is just there
-        bound += min(float(reach.max()), REACH_LOOKAHEAD)
-    for row, t in enumerate(frames):
+    for t in frames:
         idx = np.flatnonzero(alive)
         if not len(idx):
             break
@@ -491,15 +357,9 @@ def collision_depth(pm: PreparedMotion, ps: PreparedScene, target: SceneObject |
                 timing.tree_s += time.perf_counter() - start
             gap = radius[mask][None] - dist.reshape(len(idx), -1)
             depth[idx] = np.maximum(depth[idx], np.maximum(gap, 0.0).max(axis=1))
-            if reach is not None:
-                columns = np.flatnonzero(mask)
-                # nothing within the look-ahead: the distance is at least ``bound``
-                floor_gap = np.where(np.isfinite(gap), gap, radius[mask][None] - bound)
-                bounded[idx[:, None], row, columns[None]] = np.maximum(
-                    floor_gap + reach[row, mask][None], 0.0)
         if stop_at is not None:
             alive &= depth <= stop_at
-    return (depth, bounded) if reach is not None else depth  # type: ignore[return-value]
+    return depth
 
 
 @dataclasses.dataclass
@@ -541,42 +401,32 @@ def evaluate(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
             ok = check_support(pm, ps, cand.subset(idx), config)
             reasons["feet off the floor"] += int((~ok).sum())
             alive[idx[~ok]] = False
-        def every(step: int) -> np.ndarray:
-            return np.unique(np.concatenate([[pm.anchor], all_frames[::step],
-                                             [all_frames[-1]]]))
-
-        step = config.coarse_frame_step
-        # 1: a sparse look rejects the clear collisions
+        # 1: a quick look rejects the clear collisions
         idx = np.flatnonzero(alive)
-        if len(idx):
-            depth = collision_depth(pm, ps, target, cand.subset(idx), every(2 * step),
+        if len(idx) and config.coarse_frame_step > 0:
+            frames = np.unique(np.concatenate([[pm.anchor],
+                                               all_frames[::config.coarse_frame_step],
+                                               [all_frames[-1]]]))
+            depth = collision_depth(pm, ps, target, cand.subset(idx), frames,
                                     all_samples[::4], config, timing,
                                     stop_at=config.collision_depth)
             bad = depth > config.collision_depth
             reasons["collision"] += int(bad.sum())
             alive[idx[bad]] = False
-        # 2: every step-th frame, all samples: reject, or accept when even the frames in
-        # between cannot penetrate (a bound from how far each sample moves meanwhile)
-        idx = np.flatnonzero(alive)
-        if len(idx):
-            frames, reach, owner = pm.coarse_reach(step)
-            depth, bounded = collision_depth(  # type: ignore[misc]
-                pm, ps, target, cand.subset(idx), frames, all_samples, config, timing,
-                stop_at=config.collision_depth, reach=reach)
-            bad = depth > config.collision_depth
+        # 2: the whole clip, every sample, where spheres over spans of frames and sets of
+        # samples cannot clear it (``sweep``): exact, the same test as the exhaustive one
+        trees = (ps.tree, ps.tree_without(target) if pm.sweeps[1] is not None else None)
+        for sweep, tree in zip(pm.sweeps, trees, strict=True):
+            idx = np.flatnonzero(alive)
+            if sweep is None or tree is None or not len(idx):
+                continue
+            transforms = cand.subset(idx).transforms(pm)
+            stats: dict[str, float] = {}
+            bad = sweep.collides(pm.capsule_axes, tree, transforms[:, :3, :3],
+                                 transforms[:, :3, 3], config.collision_depth, stats)
+            timing.tree_s += stats.get("tree_s", 0.0)
             reasons["collision"] += int(bad.sum())
             alive[idx[bad]] = False
-            # 3: the full check, only for the frames and samples no bound could clear
-            unclear = bounded > config.collision_depth  # [c, rows, samples]
-            for k in np.flatnonzero(~bad & unclear.any(axis=(1, 2))):
-                one = cand.subset(idx[k:k + 1])
-                for row in np.flatnonzero(unclear[k].any(axis=1)):
-                    depth_k = collision_depth(pm, ps, target, one, np.flatnonzero(owner == row),
-                                              np.flatnonzero(unclear[k, row]), config, timing)
-                    if depth_k[0] > config.collision_depth:
-                        reasons["collision"] += 1
-                        alive[idx[k]] = False
-                        break
         accepted = alive
     timing.total_s = time.perf_counter() - start
     timing.evaluated = count

@@ -64,23 +64,15 @@ def split_scenes(scene_ids: list[str], seed: int) -> dict[str, str]:
 def _local_map(jobs: list[tuple[str, str]], out: Path, config: dict, workers: int
                ) -> Iterator[dict]:
     if workers <= 1:
-        import torch
-
-        # one thread, as in the worker processes: float results do not depend on it
-        threads = torch.get_num_threads()
-        torch.set_num_threads(1)
-        try:
-            for scene_id, motion_id in jobs:
-                yield run_pair(out, scene_id, motion_id, config)
-        finally:
-            torch.set_num_threads(threads)
+        for scene_id, motion_id in jobs:
+            yield run_pair(out, scene_id, motion_id, config)
         return
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
-    context = mp.get_context("spawn")  # torch and warp do not survive fork reliably
-    with ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_init) as pool:
+    context = mp.get_context("spawn")  # the parent holds torch and warp: no fork
+    with ProcessPoolExecutor(workers, mp_context=context) as pool:
         pending = {pool.submit(run_pairs, out, s, ms, config) for s, ms in _groups(jobs)}
         try:
             while pending:
@@ -107,14 +99,6 @@ def _groups(jobs: list[tuple[str, str]]) -> list[tuple[str, list[str]]]:
 
 def run_pairs(out: Path, scene_id: str, motion_ids: list[str], config: dict) -> list[dict]:
     return [run_pair(out, scene_id, m, config) for m in motion_ids]
-
-
-def _worker_init() -> None:
-    """One torch thread per worker process (the workers share the cores)."""
-    import torch
-
-    torch.set_num_threads(1)
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 
 def ray_environment() -> dict[str, str]:
@@ -148,9 +132,6 @@ def _ray_map(jobs: list[tuple[str, str]], out: Path, config: dict, workers: int,
 
 
 def _ray_pairs(out: str, scene_id: str, motion_ids: list[str], config: dict) -> list[dict]:
-    import torch
-
-    torch.set_num_threads(1)
     # a retried task finds the shards its first attempt finished and skips them
     return run_pairs(Path(out), scene_id, motion_ids, config)
 

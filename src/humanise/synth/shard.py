@@ -15,26 +15,40 @@ from __future__ import annotations
 import json
 import time
 import zlib
-from collections import Counter
+from collections import Counter, OrderedDict
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from humanise.io_utils import atomic_path
-from humanise.synth.align import (
-    AlignConfig,
-    candidates,
-    choose,
-    evaluate,
-    prepare_motion,
-    prepare_scene,
-)
+from humanise.synth.align import AlignConfig, candidates, choose, evaluate, prepare_scene
+from humanise.synth.prepared import load_prepared
 from humanise.synth.targets import usable
 
 CHUNK = 48  # candidates evaluated at a time; the search stops once K are accepted
 
-_CACHE: dict[str, Any] = {}
+class _Recent:
+    """The most recently used values, up to ``size`` (a worker goes scene by scene, over
+    the same clips again and again)."""
+
+    def __init__(self, size: int) -> None:
+        self.size = size
+        self.values: OrderedDict[str, Any] = OrderedDict()
+
+    def get(self, key: str, make: Callable[[], Any]) -> Any:
+        if key in self.values:
+            self.values.move_to_end(key)
+        else:
+            self.values[key] = make()
+            if len(self.values) > self.size:
+                self.values.popitem(last=False)
+        return self.values[key]
+
+
+_SCENES = _Recent(2)  # (scene, prepared scene, relations)
+_MOTIONS = _Recent(128)  # prepared motions (each holds its motion)
 
 
 def pair_rng(seed: int, scene_id: str, motion_id: str) -> np.random.Generator:
@@ -46,26 +60,32 @@ def shard_path(out: Path, scene_id: str, motion_id: str) -> Path:
     return out / "shards" / scene_id / f"{motion_id}.npz"
 
 
-def _model(backend: str) -> Any:
-    from humanise import body
-
-    return body.load(backend)
+def prepared_path(out: Path, motion_id: str) -> Path:
+    return out / "prepared" / f"{motion_id}.npz"
 
 
-def _cached(key: str, make: Any) -> Any:
-    if key not in _CACHE:
-        if len(_CACHE) > 64:  # a worker sees a few scenes and clips at a time
-            _CACHE.clear()
-        _CACHE[key] = make()
-    return _CACHE[key]
+def _key(path: Path) -> str:
+    return f"{path.resolve()}@{path.stat().st_mtime_ns}"
+
+
+def _scene(path: Path) -> tuple[Any, Any, Any]:
+    from humanise.scene import load_scene
+    from humanise.synth.relations import SceneRelations
+
+    scene = load_scene(path)
+    return scene, prepare_scene(scene), SceneRelations.of(scene)
+
+
+def _prepared(out: Path, motion_id: str) -> Any:
+    from humanise.motion import load_motion
+
+    motion = load_motion(out / "motions" / f"{motion_id}.npz")
+    return load_prepared(prepared_path(out, motion_id), motion)
 
 
 def run_pair(out: Path, scene_id: str, motion_id: str, config: dict[str, Any]) -> dict:
     """Synthesise one pair and write its shard; returns its stats."""
-    from humanise.motion import load_motion
-    from humanise.scene import load_scene
     from humanise.synth.language import describe
-    from humanise.synth.relations import SceneRelations
 
     path = shard_path(out, scene_id, motion_id)
     if path.exists():
@@ -75,15 +95,11 @@ def run_pair(out: Path, scene_id: str, motion_id: str, config: dict[str, Any]) -
     crash_once(scene_id, motion_id)
     start = time.perf_counter()
     align = align_config(config["align"])
-    model = _model(config["backend"])
     scene_file = out / "scenes" / f"{scene_id}.npz"
-    scene = _cached(f"scene:{scene_file}", lambda: load_scene(scene_file))
-    prepared_scene = _cached(f"prepared:{scene_file}", lambda: prepare_scene(scene))
-    relations = _cached(f"relations:{scene_file}", lambda: SceneRelations.of(scene))
-    motion_file = out / "motions" / f"{motion_id}.npz"
-    motion = _cached(f"motion:{motion_file}", lambda: load_motion(motion_file))
-    prepared = _cached(f"pm:{motion_file}",
-                       lambda: prepare_motion(motion, model, motion.action))
+    scene, prepared_scene, relations = _SCENES.get(_key(scene_file), lambda: _scene(scene_file))
+    prepared = _MOTIONS.get(_key(prepared_path(out, motion_id)),
+                            lambda: _prepared(out, motion_id))
+    motion = prepared.motion
     rng = pair_rng(config["seed"], scene_id, motion_id)
     k = int(config["per_pair"])
     reasons: Counter[str] = Counter()

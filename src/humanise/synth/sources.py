@@ -1,9 +1,9 @@
 """Scene and motion sources for synthesis: a folder of files, or ``procedural:N``.
 
-``prepare_inputs`` turns every source item into the dataset's own files (normalised scenes
-in ``DIR/scenes``, 30 fps motions on the body model in ``DIR/motions``), once: a re-run keeps
-what is there. Items that cannot be read are listed with the reason instead of stopping
-the run.
+``prepare_inputs`` turns every source item into the dataset's own files, once (a re-run
+keeps what is there): normalised scenes in ``DIR/scenes``, 30 fps motions on the body model
+in ``DIR/motions`` and their posed alignment data in ``DIR/prepared``. Items that cannot be
+read are listed with the reason instead of stopping the run.
 """
 
 from __future__ import annotations
@@ -12,15 +12,18 @@ import dataclasses
 import re
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from tqdm import tqdm
 
-from humanise.body.types import BodyModel
 from humanise.errors import UserError
 from humanise.motion.types import ACTIONS
 
 SCENE_SUFFIXES = (".npz", ".glb", ".gltf", ".ply")
 MOTION_SUFFIXES = (".npz", ".bvh")
+if TYPE_CHECKING:
+    from humanise.body.types import BodyModel
+
 _PROCEDURAL = re.compile(r"^procedural:(\d+)$")
 
 
@@ -79,11 +82,15 @@ def prepare_scene_file(item: Item, out: Path, points_per_m2: float) -> Path:
 
 
 def prepare_motion_file(item: Item, out: Path, model: BodyModel) -> Path:
-    from humanise.motion import load, save_motion
+    from humanise.motion import load, load_motion, save_motion
     from humanise.motion.procedural import procedural
+    from humanise.synth.prepared import prepare_motion, save_prepared
+    from humanise.synth.shard import prepared_path
 
     path = out / "motions" / f"{item.id}.npz"
     if path.exists():
+        if not prepared_path(out, item.id).exists():  # killed in between
+            save_prepared(prepare_motion(load_motion(path), model), prepared_path(out, item.id))
         return path
     if item.origin.startswith("procedural:"):
         _, action, seed = item.origin.split(":")
@@ -98,6 +105,7 @@ def prepare_motion_file(item: Item, out: Path, model: BodyModel) -> Path:
         raise UserError(f"motion too short ({motion.duration:.2f} s; at least 1 s)",
                         item.origin)
     motion.source = {**motion.source, "motion_id": item.id}
+    save_prepared(prepare_motion(motion, model), prepared_path(out, item.id))
     save_motion(motion, path)
     return path
 

@@ -16,6 +16,7 @@ import dataclasses
 import numpy as np
 from jaxtyping import Float, Int
 
+from humanise.geometry.mesh_sampling import vertex_normals
 from humanise.viz.camera import NEAR, Camera
 
 _MAX_FRAGMENTS = 4_000_000  # candidate fragments per batch of primitives (memory bound)
@@ -226,18 +227,6 @@ def fill_holes(fb: Framebuffer, min_neighbours: int = 5) -> None:
     fill = ~np.isfinite(fb.depth) & (covered >= min_neighbours)
     fb.depth[fill] = best_depth[fill]
     fb.color[fill] = best_color[fill]
-
-
-def vertex_normals(vertices: Float[np.ndarray, "V 3"],
-                   faces: Int[np.ndarray, "F 3"]) -> Float[np.ndarray, "V 3"]:
-    """Area-weighted unit vertex normals."""
-    tri = vertices[faces]
-    face_normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    normals = np.zeros_like(vertices, dtype=np.float64)
-    for k in range(3):
-        np.add.at(normals, faces[:, k], face_normals)
-    norm = np.linalg.norm(normals, axis=1, keepdims=True)
-    return normals / np.maximum(norm, 1e-12)
 
 
 def draw_mesh(fb: Framebuffer, camera: Camera, vertices: Float[np.ndarray, "V 3"],
