@@ -7,7 +7,7 @@
 - speed-up of the coarse-to-fine search over the exhaustive vectorised check on the same
   candidates, with the same accepted set (target >= 20x).
 
-Run: ``python benchmarks/synthesis.py [--scenes 8] [--motions 16]``.
+Run: ``python benchmarks/synthesis.py [--scenes 16] [--motions 32]``.
 """
 
 from __future__ import annotations
@@ -21,13 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
-from humanise import body
 from humanise.data import open_dataset
 from humanise.motion import load_motion
 from humanise.scene import load_scene
 from humanise.synth.align import AlignConfig, evaluate, prepare_scene
 from humanise.synth.pipeline import SynthConfig, synthesize
-from humanise.synth.prepared import prepare_motion
 from humanise.synth.shard import read_stats
 from humanise.synth.targets import usable
 
@@ -45,45 +43,68 @@ def run(config: SynthConfig, out: Path, workers: int, inputs_from: Path | None) 
     return time.perf_counter() - start
 
 
-def pruning(out: Path, model, cases: int = 6) -> dict:
+def pruning(out: Path, per_action: int = 3) -> dict:
+    """Pruned vs exhaustive on every candidate of a random target, ``per_action`` (scene,
+    clip) cases per action, from the dataset's own inputs."""
+    from humanise.synth.prepared import load_prepared
+    from humanise.synth.shard import prepared_path
+
     config = AlignConfig()
     dataset = open_dataset(out)
     rng = np.random.default_rng(0)
-    fast_s = full_s = 0.0
-    checked = agree = 0
-    scenes = dataset.manifest["scenes"]
+    scenes = [load_scene(out / "scenes" / f"{s}.npz") for s in dataset.manifest["scenes"]]
+    prepared_scenes = [prepare_scene(scene) for scene in scenes]
     motions = dataset.manifest["motions"]
-    for k in range(cases):
-        scene = load_scene(out / "scenes" / f"{scenes[k % len(scenes)]}.npz")
-        motion = load_motion(out / "motions" / f"{motions[(3 * k) % len(motions)]}.npz")
-        ps, pm = prepare_scene(scene), prepare_motion(motion, model)
-        targets = [o for o in scene.objects if usable(o, pm.action)]
-        if not targets:
-            continue
-        target = targets[int(rng.integers(len(targets)))]
-        start = time.perf_counter()
-        fast = evaluate(pm, ps, target, config)
-        fast_s += time.perf_counter() - start
-        start = time.perf_counter()
-        full = evaluate(pm, ps, target, config, exhaustive=True)
-        full_s += time.perf_counter() - start
-        checked += 1
-        agree += bool(np.array_equal(fast.accepted, full.accepted))
-    return {"cases": checked, "same_accepted_set": agree == checked,
-            "pruned_s": round(fast_s, 3), "exhaustive_s": round(full_s, 3),
-            "speedup": round(full_s / max(fast_s, 1e-9), 1)}
+    result: dict = {}
+    total_fast = total_full = 0.0
+    same = True
+    for action in ("walk", "sit", "stand_up", "lie_down"):
+        fast_s = full_s = 0.0
+        cases = 0
+        clips = [m for m in motions if m.startswith(action)]
+        for k, (scene, ps) in enumerate(zip(scenes, prepared_scenes, strict=True)):
+            targets = [o for o in scene.objects if usable(o, action)]
+            if cases == per_action or not clips:
+                break
+            if not targets:
+                continue
+            motion_id = clips[k % len(clips)]
+            motion = load_motion(out / "motions" / f"{motion_id}.npz")
+            pm = load_prepared(prepared_path(out, motion_id), motion)
+            target = targets[int(rng.integers(len(targets)))]
+            ps.tree_without(target)  # built once per scene and target in a run as well
+            start = time.perf_counter()
+            fast = evaluate(pm, ps, target, config)
+            fast_s += time.perf_counter() - start
+            start = time.perf_counter()
+            full = evaluate(pm, ps, target, config, exhaustive=True)
+            full_s += time.perf_counter() - start
+            same &= bool(np.array_equal(fast.accepted, full.accepted))
+            cases += 1
+        if cases:
+            result[action] = {"cases": cases, "pruned_s": round(fast_s, 3),
+                              "exhaustive_s": round(full_s, 3),
+                              "speedup": round(full_s / max(fast_s, 1e-9), 1)}
+            total_fast += fast_s
+            total_full += full_s
+    result["all"] = {"same_accepted_set": same, "pruned_s": round(total_fast, 3),
+                     "exhaustive_s": round(total_full, 3),
+                     "speedup": round(total_full / max(total_fast, 1e-9), 1)}
+    return result
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--scenes", type=int, default=8)
-    parser.add_argument("--motions", type=int, default=16)
+    parser.add_argument("--scenes", type=int, default=16)
+    parser.add_argument("--motions", type=int, default=32)
     args = parser.parse_args()
     config = SynthConfig(scenes=f"procedural:{args.scenes}",
                          motions=f"procedural:{args.motions}")
-    model = body.load("anny")
     with tempfile.TemporaryDirectory() as tmp:
         tmp_path = Path(tmp)
+        # one-time process costs (the body model, kernels) out of the timed runs
+        synthesize(SynthConfig(scenes="procedural:1", motions="procedural:4"),
+                   tmp_path / "warm", progress=False)
         full_1 = run(config, tmp_path / "one", 1, None)
         stats = shard_stats(tmp_path / "one")
         shard_s = sum(s["seconds"] for s in stats)
@@ -103,7 +124,7 @@ def main() -> None:
                               "speedup": round(one / two, 2)},
             "whole_command_s": {"1_worker": round(full_1, 2), "2_workers": round(full_2, 2),
                                 "speedup": round(full_1 / full_2, 2)},
-            "pruned_vs_exhaustive": pruning(tmp_path / "one", model),
+            "pruned_vs_exhaustive": pruning(tmp_path / "one"),
         }
     print(json.dumps(result, indent=2))
 

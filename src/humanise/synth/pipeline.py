@@ -14,7 +14,7 @@ import json
 import logging
 import os
 from collections import Counter
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +24,7 @@ from tqdm import tqdm
 from humanise.errors import UserError
 from humanise.io_utils import write_text_atomic
 from humanise.synth.align import AlignConfig
+from humanise.synth.executors import executor
 from humanise.synth.shard import read_stats, run_pair, shard_path
 from humanise.synth.sources import motion_items, prepare_inputs, scene_items
 
@@ -61,36 +62,11 @@ def split_scenes(scene_ids: list[str], seed: int) -> dict[str, str]:
     return splits
 
 
-def _local_map(jobs: list[tuple[str, str]], out: Path, config: dict, workers: int
-               ) -> Iterator[dict]:
-    if workers <= 1:
-        for scene_id, motion_id in jobs:
-            yield run_pair(out, scene_id, motion_id, config)
-        return
-    import multiprocessing as mp
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-    from concurrent.futures.process import BrokenProcessPool
-
-    context = mp.get_context("spawn")  # the parent holds torch and warp: no fork
-    with ProcessPoolExecutor(workers, mp_context=context) as pool:
-        pending = {pool.submit(run_pairs, out, s, ms, config) for s, ms in _groups(jobs)}
-        try:
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for future in done:
-                    yield from future.result()
-        except BrokenProcessPool:
-            raise UserError("a synthesis worker died; finished pairs are saved: run the "
-                            "same command again to resume") from None
-
-
-GROUP = 8  # pairs of one scene per task: the scene is prepared once per task
-
-
-def _groups(jobs: list[tuple[str, str]]) -> list[tuple[str, list[str]]]:
+def _groups(jobs: list[tuple[str, str]], size: int) -> list[tuple[str, list[str]]]:
+    """Consecutive pairs of one scene, ``size`` at most together."""
     groups: list[tuple[str, list[str]]] = []
     for scene_id, motion_id in jobs:
-        if groups and groups[-1][0] == scene_id and len(groups[-1][1]) < GROUP:
+        if groups and groups[-1][0] == scene_id and len(groups[-1][1]) < size:
             groups[-1][1].append(motion_id)
         else:
             groups.append((scene_id, [motion_id]))
@@ -99,41 +75,6 @@ def _groups(jobs: list[tuple[str, str]]) -> list[tuple[str, list[str]]]:
 
 def run_pairs(out: Path, scene_id: str, motion_ids: list[str], config: dict) -> list[dict]:
     return [run_pair(out, scene_id, m, config) for m in motion_ids]
-
-
-def ray_environment() -> dict[str, str]:
-    """Keeps Ray on loopback and quiet (see STACK.md)."""
-    return {"RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "RAY_USAGE_STATS_ENABLED": "0",
-            "RAY_DEDUP_LOGS": "0"}
-
-
-def _ray_map(jobs: list[tuple[str, str]], out: Path, config: dict, workers: int,
-             address: str | None) -> Iterator[dict]:
-    os.environ.update(ray_environment())
-    import ray
-
-    started = not ray.is_initialized()
-    if started:
-        if address:
-            ray.init(address=address, include_dashboard=False, log_to_driver=False)
-        else:
-            ray.init(num_cpus=max(workers, 1), include_dashboard=False, log_to_driver=False,
-                     _node_ip_address="127.0.0.1",
-                     runtime_env={"env_vars": {"OMP_NUM_THREADS": "1", **ray_environment()}})
-    task = ray.remote(num_cpus=1, max_retries=3, retry_exceptions=False)(_ray_pairs)
-    try:
-        pending = [task.remote(str(out), s, ms, config) for s, ms in _groups(jobs)]
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            yield from ray.get(done[0])
-    finally:
-        if started:
-            ray.shutdown()
-
-
-def _ray_pairs(out: str, scene_id: str, motion_ids: list[str], config: dict) -> list[dict]:
-    # a retried task finds the shards its first attempt finished and skips them
-    return run_pairs(Path(out), scene_id, motion_ids, config)
 
 
 CRASH_ENV = "HUMANISE_SYNTH_CRASH_ONCE"
@@ -170,10 +111,19 @@ def synthesize(config: SynthConfig, out: Path, *, workers: int = 1, backend: str
                             "new --out or the same options to resume", manifest_path)
     from humanise import body
 
-    model = body.load(config.body_backend)
+    run = executor(backend, workers, ray_address)
+    try:
+        return _synthesize(config, config_dict, out, run, body.load(config.body_backend),
+                           progress, on_result)
+    finally:
+        run.close()
+
+
+def _synthesize(config: SynthConfig, config_dict: dict, out: Path, run: Any, model: Any,
+                progress: bool, on_result: Callable[[dict], None] | None) -> dict:
     scenes, motions, bad = prepare_inputs(scene_items(config.scenes),
                                           motion_items(config.motions), out, model,
-                                          config.points_per_m2)
+                                          config.points_per_m2, run)
     if not scenes or not motions:
         raise UserError(f"nothing to synthesise: {len(scenes)} usable scenes, {len(motions)} "
                         f"usable motions ({len(bad)} bad inputs: "
@@ -181,6 +131,7 @@ def synthesize(config: SynthConfig, out: Path, *, workers: int = 1, backend: str
     manifest = {"format": FORMAT, "version": VERSION, "config": config_dict,
                 "scenes": scenes, "motions": motions, "splits": split_scenes(scenes, config.seed),
                 "bad_inputs": bad, "complete": False}
+    manifest_path = out / "manifest.json"
     write_text_atomic(manifest_path, json.dumps(manifest, indent=1))
 
     jobs = [(s, m) for s in scenes for m in motions]
@@ -194,9 +145,10 @@ def synthesize(config: SynthConfig, out: Path, *, workers: int = 1, backend: str
             reasons.update(stats["reasons"])
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc="synth", unit="pair",
                disable=not progress)
-    runner = (_ray_map(todo, out, config_dict, workers, ray_address) if backend == "ray"
-              else _local_map(todo, out, config_dict, workers))
-    for stats in runner:
+    # scene by scene: a worker prepares a scene once for the pairs of a task
+    tasks = [run.submit(run_pairs, out, s, ms, config_dict)
+             for s, ms in _groups(todo, run.pairs_per_task)]
+    for stats in (stats for batch in run.completed(tasks) for stats in batch):
         accepted[stats["action"]] += stats["accepted"]
         reasons.update(stats["reasons"])
         bar.update(1)

@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import dataclasses
 import re
-from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from tqdm import tqdm
 
@@ -110,26 +109,41 @@ def prepare_motion_file(item: Item, out: Path, model: BodyModel) -> Path:
     return path
 
 
+def _bad(kind: str, item: Item, err: Exception) -> dict:
+    return {"kind": kind, "id": item.id, "origin": item.origin, "reason": str(err)}
+
+
+def scene_input(item: Item, out: Path, points_per_m2: float) -> dict | None:
+    """Write one scene file (a worker task); the bad-input entry when it cannot be."""
+    try:
+        prepare_scene_file(item, out, points_per_m2)
+    except (UserError, ValueError, OSError) as err:
+        return _bad("scene", item, err)
+    return None
+
+
 def prepare_inputs(scenes: list[Item], motions: list[Item], out: Path, model: BodyModel,
-                   points_per_m2: float) -> tuple[list[str], list[str], list[dict]]:
+                   points_per_m2: float, run: Any = None
+                   ) -> tuple[list[str], list[str], list[dict]]:
     """Write the dataset's scene and motion files; return the ids that made it and the
-    bad inputs (``{"kind", "id", "origin", "reason"}``)."""
+    bad inputs (``{"kind", "id", "origin", "reason"}``). The scenes go to ``run`` (an
+    executor: they need no body model) while the motions are prepared here."""
+    from humanise.synth.executors import Serial
+
+    run = run or Serial()
+    scene_tasks = [run.submit(scene_input, item, out, points_per_m2) for item in scenes]
     bad: list[dict] = []
-
-    def prepare_all(items: list[Item], kind: str, unit: str,
-                    prepare: Callable[[Item], Path]) -> list[str]:
-        good = []
-        for item in tqdm(items, desc=f"{kind}s", unit=unit, leave=False):
-            try:
-                prepare(item)
-                good.append(item.id)
-            except (UserError, ValueError, OSError) as err:
-                bad.append({"kind": kind, "id": item.id, "origin": item.origin,
-                            "reason": str(err)})
-        return good
-
-    good_scenes = prepare_all(scenes, "scene", "scene",
-                              lambda item: prepare_scene_file(item, out, points_per_m2))
-    good_motions = prepare_all(motions, "motion", "clip",
-                               lambda item: prepare_motion_file(item, out, model))
-    return good_scenes, good_motions, bad
+    good_motions = []
+    for item in tqdm(motions, desc="motions", unit="clip", leave=False):
+        try:
+            prepare_motion_file(item, out, model)
+            good_motions.append(item.id)
+        except (UserError, ValueError, OSError) as err:
+            bad.append(_bad("motion", item, err))
+    failed = {}
+    for entry in tqdm(run.completed(scene_tasks), total=len(scenes), desc="scenes",
+                      unit="scene", leave=False):
+        if entry is not None:
+            failed[entry["id"]] = entry
+    good_scenes = [item.id for item in scenes if item.id not in failed]
+    return good_scenes, good_motions, [failed[i.id] for i in scenes if i.id in failed] + bad

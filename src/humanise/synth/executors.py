@@ -1,0 +1,126 @@
+"""Where synthesis tasks run: this process, local worker processes, or a Ray cluster.
+
+All three take ``submit(fn, *args)`` and give back results with ``completed(handles)``, in
+the order they finish. Workers are started first, so they come up while the main process
+prepares its share of the inputs (the motions, which need the body model); they import
+numpy-level modules only.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterable, Iterator
+from typing import Any
+
+from humanise.errors import UserError
+
+WORKER_DIED = ("a synthesis worker died; finished pairs are saved: run the same command "
+               "again to resume")
+
+
+PAIRS_PER_TASK = 8  # pairs of one scene per task: a worker prepares the scene once for them
+
+
+def ray_environment() -> dict[str, str]:
+    """Keeps Ray on loopback and quiet (see STACK.md)."""
+    return {"RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "RAY_USAGE_STATS_ENABLED": "0",
+            "RAY_DEDUP_LOGS": "0"}
+
+
+class Serial:
+    """Runs the tasks here, one by one, as their results are asked for."""
+
+    pairs_per_task = 1  # nothing to amortise: report every pair as it is done
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
+        return fn, args
+
+    def completed(self, handles: Iterable[Any]) -> Iterator[Any]:
+        for fn, args in handles:
+            yield fn(*args)
+
+    def close(self) -> None:
+        pass
+
+
+class LocalProcesses:
+    """A pool of spawned worker processes (the parent holds torch and warp: no fork)."""
+
+    pairs_per_task = PAIRS_PER_TASK
+
+    def __init__(self, workers: int) -> None:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        self.pool = ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"))
+        for _ in range(workers):  # start them now, while the main process works
+            self.pool.submit(_warm_up)
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
+        return self.pool.submit(fn, *args)
+
+    def completed(self, handles: Iterable[Any]) -> Iterator[Any]:
+        from concurrent.futures import as_completed
+        from concurrent.futures.process import BrokenProcessPool
+
+        try:
+            for future in as_completed(list(handles)):
+                yield future.result()
+        except BrokenProcessPool:
+            raise UserError(WORKER_DIED) from None
+
+    def close(self) -> None:
+        self.pool.shutdown(cancel_futures=True)
+
+
+def _warm_up() -> None:
+    import humanise.synth.shard  # noqa: F401  (the modules every task needs)
+
+
+class Ray:
+    """Tasks on a Ray cluster: ``address``, or a local one on 127.0.0.1 with ``workers``
+    CPUs. A task whose worker dies is retried (up to 3 times)."""
+
+    pairs_per_task = PAIRS_PER_TASK
+
+    def __init__(self, workers: int, address: str | None) -> None:
+        os.environ.update(ray_environment())
+        import ray
+
+        self.ray = ray
+        self.started = not ray.is_initialized()
+        if self.started:
+            if address:
+                ray.init(address=address, include_dashboard=False, log_to_driver=False)
+            else:
+                env = {"OMP_NUM_THREADS": "1", **ray_environment()}
+                ray.init(num_cpus=max(workers, 1), include_dashboard=False,
+                         log_to_driver=False, _node_ip_address="127.0.0.1",
+                         runtime_env={"env_vars": env})
+        self.remote: dict[Callable[..., Any], Any] = {}
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
+        if fn not in self.remote:
+            self.remote[fn] = self.ray.remote(num_cpus=1, max_retries=3,
+                                              retry_exceptions=False)(fn)
+        return self.remote[fn].remote(*args)
+
+    def completed(self, handles: Iterable[Any]) -> Iterator[Any]:
+        pending = list(handles)
+        while pending:
+            done, pending = self.ray.wait(pending, num_returns=1)
+            try:
+                yield self.ray.get(done[0])
+            except self.ray.exceptions.WorkerCrashedError:
+                raise UserError(WORKER_DIED) from None
+
+    def close(self) -> None:
+        if self.started:
+            self.ray.shutdown()
+
+
+def executor(backend: str, workers: int, address: str | None = None
+             ) -> Serial | LocalProcesses | Ray:
+    if backend == "ray":
+        return Ray(workers, address)
+    return LocalProcesses(workers) if workers > 1 else Serial()
