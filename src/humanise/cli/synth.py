@@ -19,7 +19,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                "--out data/demo")
     parser.add_argument("--scenes", required=True,
                         help="folder of scenes (.npz, .glb/.gltf, .ply, ScanNet folders) or "
-                             "procedural:N")
+                             "procedural:N (N rooms cycling through bedroom, living room, "
+                             "office, dining room, bathroom)")
     parser.add_argument("--motions", required=True,
                         help="folder of motions (.npz, .bvh; labelled with an action) or "
                              "procedural:N (N clips spread over walk, sit, stand_up, lie_down)")

@@ -29,7 +29,7 @@ _PROCEDURAL = re.compile(r"^procedural:(\d+)$")
 @dataclasses.dataclass(frozen=True)
 class Item:
     id: str
-    origin: str  # a path or "procedural:<seed>" (scenes) / "procedural:<action>:<seed>"
+    origin: str  # a path, "procedural:<seed>:<room type>" or "procedural:<action>:<seed>"
 
 
 def _folder_items(folder: Path, suffixes: tuple[str, ...], what: str) -> list[Item]:
@@ -45,10 +45,16 @@ def _folder_items(folder: Path, suffixes: tuple[str, ...], what: str) -> list[It
 
 
 def scene_items(source: str) -> list[Item]:
+    """``procedural:N``: N rooms, seeds 0, 1, ..., cycling through the room types (so every
+    action finds targets: beds and sofas are in bedrooms and living rooms)."""
+    from humanise.scene import ROOM_TYPES
+
     match = _PROCEDURAL.match(source)
     if match:
         count = int(match.group(1))
-        return [Item(f"proc{seed:04d}", f"procedural:{seed}") for seed in range(count)]
+        return [Item(f"proc{seed:04d}",
+                     f"procedural:{seed}:{ROOM_TYPES[seed % len(ROOM_TYPES)]}")
+                for seed in range(count)]
     return _folder_items(Path(source), SCENE_SUFFIXES, "scene")
 
 
@@ -69,7 +75,8 @@ def prepare_scene_file(item: Item, out: Path, points_per_m2: float) -> Path:
     if path.exists():
         return path
     if item.origin.startswith("procedural:"):
-        scene = procedural(int(item.origin.split(":")[1]), points_per_m2=points_per_m2)
+        _, seed, room_type = item.origin.split(":")
+        scene = procedural(int(seed), room_type, points_per_m2=points_per_m2)
     else:
         scene = normalise(load(item.origin))
     scene = dataclasses.replace(scene, scene_id=item.id)
