@@ -306,11 +306,12 @@ def check_contact(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
     low = patch[..., 2].min(axis=1)
     surface, under = _seat_under(ps, target, centre)
     contact = under & (np.abs(low - surface) <= config.seat_contact)
-    if pm.action == "lie_down":
-        body = _place(pm.anchor_vertices, transforms)
+    if pm.action == "lie_down" and contact.any():  # the whole body, where the back rests
+        idx = np.flatnonzero(contact)
+        body = _place(pm.anchor_vertices, transforms[idx])
         dist, _ = _footprint_distance(target, body[..., :2].reshape(-1, 2))
-        inside = (dist.reshape(count, -1) <= 0.05).mean(axis=1)
-        contact &= inside >= config.inside_share
+        inside = (dist.reshape(len(idx), -1) <= 0.05).mean(axis=1)
+        contact[idx] = inside >= config.inside_share
     return contact, facing_ok
 
 

@@ -18,7 +18,7 @@ WORKER_DIED = ("a synthesis worker died; finished pairs are saved: run the same 
                "again to resume")
 
 
-PAIRS_PER_TASK = 8  # pairs of one scene per task: a worker prepares the scene once for them
+PAIRS_PER_TASK = 4  # pairs of one scene per task: a worker prepares the scene once for them
 
 
 def ray_environment() -> dict[str, str]:

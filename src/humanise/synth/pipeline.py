@@ -109,14 +109,21 @@ def synthesize(config: SynthConfig, out: Path, *, workers: int = 1, backend: str
         if previous.get("config") != config_dict:
             raise UserError("the folder holds a dataset made with another config; use a "
                             "new --out or the same options to resume", manifest_path)
+    import torch
+
     from humanise import body
 
+    # the clips are posed here on one torch thread: the same floats whatever the worker
+    # count or machine, and no threads spinning against the workers
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
     run = executor(backend, workers, ray_address)
     try:
         return _synthesize(config, config_dict, out, run, body.load(config.body_backend),
                            progress, on_result)
     finally:
         run.close()
+        torch.set_num_threads(threads)
 
 
 def _synthesize(config: SynthConfig, config_dict: dict, out: Path, run: Any, model: Any,
