@@ -205,3 +205,15 @@ def test_real_cmu_walk_in_the_real_living_room(realdata, anny_model):
     depth = collision_depth(pm, ps, None, accepted, np.arange(walk.num_frames),
                             np.arange(len(pm.capsule_radius)), config)
     assert depth.max() <= config.collision_depth  # the whole 10 s walk, every capsule
+
+
+def test_tasks_cover_every_pair_once_one_scene_each_big_ones_first():
+    from humanise.synth.pipeline import tasks
+
+    jobs = [(f"s{s}", f"m{m}") for s in range(16) for m in range(32)]
+    groups = tasks(jobs, workers=2, smallest=4)
+    assert [(s, m) for s, ms in groups for m in ms] == jobs  # each once, in order
+    assert groups[0][1] == [f"m{m}" for m in range(32)]  # a whole scene to start with
+    assert all(len(ms) <= 4 for _, ms in groups[-5:])  # small ones to even out the end
+    assert len(groups) < len(jobs) / 8  # a scene is prepared a few times at most
+    assert all(len(ms) == 1 for _, ms in tasks(jobs, workers=1, smallest=1))

@@ -18,7 +18,7 @@ WORKER_DIED = ("a synthesis worker died; finished pairs are saved: run the same 
                "again to resume")
 
 
-PAIRS_PER_TASK = 4  # pairs of one scene per task: a worker prepares the scene once for them
+MIN_PAIRS_PER_TASK = 4  # pairs of one scene per task, at least (see pipeline.tasks)
 
 
 def ray_environment() -> dict[str, str]:
@@ -30,7 +30,8 @@ def ray_environment() -> dict[str, str]:
 class Serial:
     """Runs the tasks here, one by one, as their results are asked for."""
 
-    pairs_per_task = 1  # nothing to amortise: report every pair as it is done
+    workers = 1
+    min_pairs_per_task = 1  # nothing to balance: report every pair as it is done
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
         return fn, args
@@ -46,10 +47,12 @@ class Serial:
 class LocalProcesses:
     """A pool of spawned worker processes (the parent holds torch and warp: no fork)."""
 
-    pairs_per_task = PAIRS_PER_TASK
+    min_pairs_per_task = MIN_PAIRS_PER_TASK
 
     def __init__(self, workers: int) -> None:
         import multiprocessing as mp
+
+        self.workers = workers
         from concurrent.futures import ProcessPoolExecutor
 
         self.pool = ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"))
@@ -81,7 +84,7 @@ class Ray:
     """Tasks on a Ray cluster: ``address``, or a local one on 127.0.0.1 with ``workers``
     CPUs. A task whose worker dies is retried (up to 3 times)."""
 
-    pairs_per_task = PAIRS_PER_TASK
+    min_pairs_per_task = MIN_PAIRS_PER_TASK
 
     def __init__(self, workers: int, address: str | None) -> None:
         os.environ.update(ray_environment())
@@ -98,6 +101,7 @@ class Ray:
                          log_to_driver=False, _node_ip_address="127.0.0.1",
                          runtime_env={"env_vars": env})
         self.remote: dict[Callable[..., Any], Any] = {}
+        self.workers = max(int(ray.cluster_resources().get("CPU", workers)), 1)
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
         if fn not in self.remote:

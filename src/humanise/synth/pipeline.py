@@ -62,10 +62,14 @@ def split_scenes(scene_ids: list[str], seed: int) -> dict[str, str]:
     return splits
 
 
-def _groups(jobs: list[tuple[str, str]], size: int) -> list[tuple[str, list[str]]]:
-    """Consecutive pairs of one scene, ``size`` at most together."""
+def tasks(jobs: list[tuple[str, str]], workers: int, smallest: int
+          ) -> list[tuple[str, list[str]]]:
+    """Consecutive pairs of one scene per task (a worker prepares the scene once for
+    them), guided: big tasks first, then smaller ones down to ``smallest``, so the workers
+    share out the work's end evenly and mostly keep to scenes of their own."""
     groups: list[tuple[str, list[str]]] = []
-    for scene_id, motion_id in jobs:
+    for k, (scene_id, motion_id) in enumerate(jobs):
+        size = 1 if workers <= 1 else max(smallest, -(-(len(jobs) - k) // (2 * workers)))
         if groups and groups[-1][0] == scene_id and len(groups[-1][1]) < size:
             groups[-1][1].append(motion_id)
         else:
@@ -152,10 +156,9 @@ def _synthesize(config: SynthConfig, config_dict: dict, out: Path, run: Any, mod
             reasons.update(stats["reasons"])
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc="synth", unit="pair",
                disable=not progress)
-    # scene by scene: a worker prepares a scene once for the pairs of a task
-    tasks = [run.submit(run_pairs, out, s, ms, config_dict)
-             for s, ms in _groups(todo, run.pairs_per_task)]
-    for stats in (stats for batch in run.completed(tasks) for stats in batch):
+    handles = [run.submit(run_pairs, out, s, ms, config_dict)
+               for s, ms in tasks(todo, run.workers, run.min_pairs_per_task)]
+    for stats in (stats for batch in run.completed(handles) for stats in batch):
         accepted[stats["action"]] += stats["accepted"]
         reasons.update(stats["reasons"])
         bar.update(1)
