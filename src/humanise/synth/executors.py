@@ -51,10 +51,9 @@ class LocalProcesses:
 
     def __init__(self, workers: int) -> None:
         import multiprocessing as mp
-
-        self.workers = workers
         from concurrent.futures import ProcessPoolExecutor
 
+        self.workers = workers
         self.pool = ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"))
         for _ in range(workers):  # start them now, while the main process works
             self.pool.submit(_warm_up)
