@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -24,6 +24,7 @@ from humanise.synth.targets import contact_kind
 
 if TYPE_CHECKING:
     from humanise.body.types import BodyModel
+    from humanise.synth.body_volume import Capsules
 
 FORMAT = "humanise.prepared_motion"
 VERSION = 1
@@ -109,10 +110,10 @@ def _sweeps(axes: np.ndarray, radius: np.ndarray, exempt: np.ndarray
     return built[0], built[1]
 
 
-_CAPSULES: dict[int, tuple[Any, Any]] = {}
+_CAPSULES: dict[int, tuple[BodyModel, Capsules]] = {}
 
 
-def _capsules(model: BodyModel) -> Any:
+def _capsules(model: BodyModel) -> Capsules:
     from humanise.synth.body_volume import build_capsules
 
     if id(model) not in _CAPSULES or _CAPSULES[id(model)][0] is not model:

@@ -29,6 +29,7 @@ from humanise.synth.targets import usable
 
 CHUNK = 48  # candidates evaluated at a time; the search stops once K are accepted
 
+
 class _Recent:
     """The most recently used values, up to ``size`` (a worker goes scene by scene, over
     the same clips again and again)."""

@@ -18,11 +18,11 @@ from tqdm import tqdm
 from humanise.errors import UserError
 from humanise.motion.types import ACTIONS
 
-SCENE_SUFFIXES = (".npz", ".glb", ".gltf", ".ply")
-MOTION_SUFFIXES = (".npz", ".bvh")
 if TYPE_CHECKING:
     from humanise.body.types import BodyModel
 
+SCENE_SUFFIXES = (".npz", ".glb", ".gltf", ".ply")
+MOTION_SUFFIXES = (".npz", ".bvh")
 _PROCEDURAL = re.compile(r"^procedural:(\d+)$")
 
 
