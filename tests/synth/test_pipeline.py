@@ -190,7 +190,7 @@ def test_report_counts_and_quality(reference, anny_model):
 def test_real_cmu_walk_in_the_real_living_room(realdata, anny_model):
     from humanise.motion.bvh import import_bvh
     from humanise.scene import load, normalise
-    from humanise.synth.align import collision_depth
+    from humanise.synth.align import collision_excess
 
     config = AlignConfig()
     walk = import_bvh(realdata / "cmu" / "131_02.bvh", anny_model, action="walk")
@@ -202,9 +202,9 @@ def test_real_cmu_walk_in_the_real_living_room(realdata, anny_model):
             break
     assert result.accepted.any()
     accepted = result.candidates.subset(result.accepted)
-    depth = collision_depth(pm, ps, None, accepted, np.arange(walk.num_frames),
-                            np.arange(len(pm.capsule_radius)), config)
-    assert depth.max() <= config.collision_depth  # the whole 10 s walk, every capsule
+    excess = collision_excess(pm, ps, None, accepted, np.arange(walk.num_frames),
+                              np.arange(len(pm.capsule_radius)))
+    assert excess.max() <= 0.0  # the whole 10 s walk, every capsule
 
 
 def test_tasks_cover_every_pair_once_one_scene_each_big_ones_first():

@@ -1,19 +1,23 @@
 """The QA report of a synthesised dataset: counts, distributions, reject reasons and the
 quality of every sample, as JSON and PNG plots (``humanise data report DIR``).
 
-Quality measures per sample (body: the proxy mesh; frames: every ``FRAME_STEP``-th):
+Quality measures per sample (body: the proxy mesh; frames: every ``FRAME_STEP``-th), by
+the definitions in ``humanise.motion.measures`` that the evaluation uses too:
 
 - ``collision_distance_m`` (HUMANISE, Appendix B): the mean distance to the body surface of
   the scene points inside the body (floor excluded), averaged over frames (0 where none);
-  a point is inside when it lies behind the normal of its nearest body vertex, within
-  ``INSIDE_RANGE`` of it;
 - ``penetration_rate``: the share of frames with a scene point more than
-  ``PENETRATION_DEPTH`` inside the body;
-- ``foot_skating_m``: the worst stance's skating (``humanise.motion.measures``), above the
-  placement's floor;
+  ``PENETRATION_DEPTH`` inside the body (strict: a seat under the buttocks counts);
+- ``nontarget_penetration_rate``: the same without the target and the objects resting on
+  it (pillows on a bed): what a good dataset keeps near 0;
+- ``nontarget_depth_m``: the deepest a non-target point gets inside the body;
+- ``foot_skating_m``: the worst stance's skating, above the placement's floor;
 - ``floor_contact``: the share of frames in which a foot is within 2 cm of that floor;
 - ``target_distance_m``: at the anchor frame, the distance from the body to the target's
   nearest point (0 when touching).
+
+The report lists the samples with the worst non-target penetration by id
+(``worst_samples``), to open in the viewer (``humanise view --data DIR --sample ID``).
 """
 
 from __future__ import annotations
@@ -30,50 +34,46 @@ from tqdm import tqdm
 from humanise.body.regions import regions
 from humanise.body.types import BodyModel
 from humanise.data.dataset import Dataset
-from humanise.geometry.mesh_sampling import vertex_normals
+from humanise.geometry.triangles import vertex_faces
 from humanise.io_utils import atomic_path, write_text_atomic
-from humanise.motion.measures import CONTACT_HEIGHT, foot_skating, pose
+from humanise.motion import measures
 from humanise.scene.normalise import FLOOR
+from humanise.scene.surfaces import resting_on
+from humanise.scene.types import Scene
 
 FRAME_STEP = 3
-INSIDE_RANGE = 0.15
-PENETRATION_DEPTH = 0.02
+WORST = 10  # samples listed by non-target penetration
 
 
-def sample_quality(record: dict[str, Any], scene_points: np.ndarray, target_points: np.ndarray,
-                   scene_tree: cKDTree, model: BodyModel) -> dict[str, float]:
+def sample_quality(record: dict[str, Any], scene: Scene, model: BodyModel,
+                   tree: cKDTree | None = None) -> dict[str, float]:
+    """The quality measures of one dataset record in its scene (see the module doc)."""
+    solid = scene.semantic_ids != FLOOR
+    points = scene.points[solid].astype(np.float64)
+    tree = tree if tree is not None else cKDTree(points)
+    target = next(o for o in scene.objects if o.id == record["target_object_id"])
+    group = [target.id, *resting_on(scene, target)]
+    nontarget = ~np.isin(scene.instance_ids[solid], group)
     motion = record["motion"]
     floor_z = float(record["T_scene_motion"][2, 3])
-    posed = pose(motion, model, "proxy")
-    vertices = posed.vertices
+    vertices = measures.pose(motion, model, "proxy").vertices
     reg = regions(model, "proxy")
-    depths, penetrating = [], 0
-    frames = range(0, motion.num_frames, FRAME_STEP)
-    for t in frames:
-        v = vertices[t]
-        near = scene_tree.query_ball_point(v.mean(axis=0), float(
-            np.linalg.norm(v - v.mean(axis=0), axis=-1).max()) + 0.05)
-        if not near:
-            depths.append(0.0)
-            continue
-        pts = scene_points[near]
-        dist, nn = cKDTree(v).query(pts, k=1)
-        normals = vertex_normals(v, model.proxy_faces)
-        inside = (np.sum((pts - v[nn]) * normals[nn], axis=-1) < 0) & (dist < INSIDE_RANGE)
-        depths.append(float(dist[inside].mean()) if inside.any() else 0.0)
-        penetrating += bool((dist[inside] > PENETRATION_DEPTH).any())
+    around = vertex_faces(model.proxy_faces, vertices.shape[1])
+    frames = [measures.points_inside(vertices[t], model.proxy_faces, points, tree, around)
+              for t in range(0, motion.num_frames, FRAME_STEP)]
     lifted = vertices.copy()
     lifted[..., 2] -= floor_z
-    skating = (foot_skating(lifted, reg.left_foot) + foot_skating(lifted, reg.right_foot))
-    feet_low = lifted[:, reg.feet, 2].min(axis=1) < CONTACT_HEIGHT
-    anchor = vertices[record["anchor_frame"]]
-    target_distance = (float(cKDTree(target_points).query(anchor, k=1)[0].min())
-                       if len(target_points) else float("nan"))
-    return {"collision_distance_m": float(np.mean(depths)),
-            "penetration_rate": penetrating / max(len(depths), 1),
+    skating = (measures.foot_skating(lifted, reg.left_foot)
+               + measures.foot_skating(lifted, reg.right_foot))
+    target_points = scene.points[np.isin(scene.instance_ids, group)].astype(np.float64)
+    return {"collision_distance_m": measures.collision_distance(frames),
+            "penetration_rate": measures.penetration_rate(frames),
+            "nontarget_penetration_rate": measures.penetration_rate(frames, nontarget),
+            "nontarget_depth_m": measures.deepest(frames, nontarget),
             "foot_skating_m": float(max(skating, default=0.0)),
-            "floor_contact": float(feet_low.mean()),
-            "target_distance_m": target_distance}
+            "floor_contact": measures.floor_contact(lifted, reg.feet),
+            "target_distance_m": measures.target_distance(vertices[record["anchor_frame"]],
+                                                          target_points)}
 
 
 def _summary(values: list[float] | list[int]) -> dict[str, float]:
@@ -103,15 +103,16 @@ def build_report(dataset: Dataset, model: BodyModel, progress: bool = True) -> d
     for i, m in enumerate(meta):
         by_scene.setdefault(m["scene_id"], []).append(i)
     bar = tqdm(total=len(meta), desc="report", unit="sample", disable=not progress)
+    worst: list[dict[str, Any]] = []
     for scene_id, indices in by_scene.items():
         scene = dataset.scene(scene_id)
-        solid = scene.semantic_ids != FLOOR
-        points = scene.points[solid].astype(np.float64)
-        tree = cKDTree(points)
+        tree = cKDTree(scene.points[scene.semantic_ids != FLOOR].astype(np.float64))
         for i in indices:
             record = dataset[i]
-            target = scene.points[scene.instance_ids == record["target_object_id"]]
-            q = sample_quality(record, points, target.astype(np.float64), tree, model)
+            q = sample_quality(record, scene, model, tree)
+            worst.append({"sample_id": record["sample_id"], "text": record["text"],
+                          "nontarget_penetration_rate": q["nontarget_penetration_rate"],
+                          "nontarget_depth_m": q["nontarget_depth_m"]})
             for key, value in q.items():
                 quality.setdefault(key, []).append(value)
                 per_action.setdefault(record["action"], {}).setdefault(key, []).append(value)
@@ -136,6 +137,8 @@ def build_report(dataset: Dataset, model: BodyModel, progress: bool = True) -> d
         "reject_reasons": dict(reasons.most_common()),
         "bad_inputs": dataset.manifest.get("bad_inputs", []),
         "quality": {key: _summary(v) for key, v in quality.items()},
+        "worst_samples": sorted(worst, key=lambda w: (-w["nontarget_penetration_rate"],
+                                                      -w["nontarget_depth_m"]))[:WORST],
         "quality_by_action": {a: {k: _summary(v) for k, v in q.items()}
                               for a, q in per_action.items()},
         "_values": {"lengths": lengths, "words": words, **quality},
@@ -177,8 +180,9 @@ def write_plots(report: dict[str, Any], folder: Path) -> list[Path]:
     fig.tight_layout()
     written.append(_save(fig, folder / "lengths.png"))
     plt.close(fig)
-    keys = [k for k in ("collision_distance_m", "penetration_rate", "foot_skating_m",
-                        "floor_contact", "target_distance_m") if k in values]
+    keys = [k for k in ("collision_distance_m", "penetration_rate",
+                        "nontarget_penetration_rate", "foot_skating_m", "floor_contact",
+                        "target_distance_m") if k in values]
     if keys:
         fig, axes = plt.subplots(1, len(keys), figsize=(4 * len(keys), 3.5))
         for ax, key in zip(np.atleast_1d(axes), keys, strict=True):

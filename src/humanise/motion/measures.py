@@ -101,3 +101,74 @@ def measure(motion: Motion, model: BodyModel) -> dict[str, Any]:
         "min_foot_height_m": float(feet_z.min()),
         "max_pelvis_step_m": float(steps.max(initial=0.0)),
     }
+
+
+# --- a posed clip against a scene: the QA report's and the evaluation's shared definitions ---
+
+INSIDE_RANGE = 0.15  # metres: a scene point this close behind the body surface is inside it
+PENETRATION_DEPTH = 0.02  # metres inside the body that count as penetrating
+
+
+@dataclasses.dataclass
+class Inside:
+    """The scene points inside the body on one frame: their indices and depths."""
+
+    index: np.ndarray  # [K] into the scene points
+    depth: np.ndarray  # [K] distance to the body surface, metres
+
+
+def points_inside(vertices: np.ndarray, faces: np.ndarray, points: np.ndarray,
+                  tree: Any, around: np.ndarray | None = None) -> Inside:
+    """Scene ``points`` (a ``cKDTree`` over them: ``tree``) inside one frame's body mesh
+    ``vertices [V,3]``: behind the surface, at most ``INSIDE_RANGE`` from it (HUMANISE,
+    Appendix B), with the closest point on the surface taken over its triangles
+    (``geometry.triangles.signed_distance``; ``around``: its ``vertex_faces``)."""
+    from humanise.geometry.triangles import signed_distance
+
+    centre = vertices.mean(axis=0)
+    near = np.asarray(tree.query_ball_point(
+        centre, float(np.linalg.norm(vertices - centre, axis=-1).max()) + 0.05), dtype=np.int64)
+    if not len(near):
+        return Inside(near, np.zeros(0))
+    signed = signed_distance(points[near], vertices, faces, around)
+    inside = (signed < 0) & (signed > -INSIDE_RANGE)
+    return Inside(near[inside], -signed[inside])
+
+
+def collision_distance(frames: list[Inside]) -> float:
+    """HUMANISE's collision distance: the mean depth of the points inside the body,
+    averaged over frames (a frame with none counts 0)."""
+    return float(np.mean([f.depth.mean() if len(f.depth) else 0.0 for f in frames])
+                 ) if frames else 0.0
+
+
+def penetration_rate(frames: list[Inside], counted: np.ndarray | None = None,
+                     depth: float = PENETRATION_DEPTH) -> float:
+    """The share of frames with a point more than ``depth`` inside the body; with
+    ``counted`` (a mask over the scene points), only those points count."""
+    def hit(f: Inside) -> bool:
+        deep = f.depth > depth
+        return bool((deep & counted[f.index]).any() if counted is not None else deep.any())
+
+    return sum(hit(f) for f in frames) / max(len(frames), 1)
+
+
+def deepest(frames: list[Inside], counted: np.ndarray | None = None) -> float:
+    """The deepest any (counted) point gets inside the body over the frames, metres."""
+    return max((float(f.depth[counted[f.index] if counted is not None else slice(None)]
+                      .max(initial=0.0)) for f in frames), default=0.0)
+
+
+def floor_contact(vertices: np.ndarray, feet: np.ndarray, floor_z: float = 0.0) -> float:
+    """The share of frames in which a foot vertex is within ``CONTACT_HEIGHT`` of the floor
+    (``vertices [T,V,3]``, ``feet`` masks the foot vertices)."""
+    return float((vertices[:, feet, 2].min(axis=1) - floor_z < CONTACT_HEIGHT).mean())
+
+
+def target_distance(vertices: np.ndarray, target_points: np.ndarray) -> float:
+    """Distance from a body (``vertices [V,3]``) to the nearest target point (0 touching)."""
+    from scipy.spatial import cKDTree
+
+    if not len(target_points):
+        return float("nan")
+    return float(cKDTree(target_points).query(vertices, k=1)[0].min())

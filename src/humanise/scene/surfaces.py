@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from humanise.geometry.polygons import convex_overlap
 from humanise.scene.types import Scene, SceneObject
+
+_STRUCTURE = frozenset({"wall", "floor", "ceiling"})
 
 
 def support_height(scene: Scene, obj: SceneObject, bin_size: float = 0.02) -> float | None:
@@ -26,3 +29,28 @@ def support_height(scene: Scene, obj: SceneObject, bin_size: float = 0.02) -> fl
     k = int(np.argmax(counts))
     in_bin = z[(z >= edges[k]) & (z <= edges[k + 1])]
     return float(np.median(in_bin))
+
+
+RESTING_GAP = 0.05  # metres: a resting object's bottom is this close to the surface under it
+RESTING_COVER = 0.5  # ... and this share of its footprint lies over the target's
+
+
+def resting_on(scene: Scene, target: SceneObject) -> list[int]:
+    """Ids of the objects that rest on ``target`` (pillows and blankets on a bed, cushions
+    on a sofa): they count with it, so touching them while sitting or lying is contact,
+    not collision. An object rests on the target when its bottom lies between the target's
+    top surface (less ``RESTING_GAP``) and the target's top, most of its footprint lies over
+    the target's and it is not larger than the target."""
+    surface = support_height(scene, target)
+    if surface is None:
+        return []
+    area = float(target.size[0] * target.size[1])
+    ids = []
+    for obj in scene.objects:
+        if obj.id == target.id or obj.label in _STRUCTURE:
+            continue
+        own = float(obj.size[0] * obj.size[1])
+        if (surface - RESTING_GAP <= obj.bottom_z <= target.top_z and 0 < own <= area
+                and convex_overlap(obj.footprint(), target.footprint()) >= RESTING_COVER * own):
+            ids.append(int(obj.id))
+    return ids

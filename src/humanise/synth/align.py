@@ -43,8 +43,9 @@ from scipy.spatial import cKDTree
 
 from humanise.motion.types import Motion
 from humanise.scene.normalise import FLOOR, floor_points
-from humanise.scene.surfaces import support_height
+from humanise.scene.surfaces import resting_on, support_height
 from humanise.scene.types import Scene, SceneObject
+from humanise.synth.body_volume import CollisionRule
 from humanise.synth.prepared import PreparedMotion
 from humanise.synth.sweep import place
 
@@ -56,6 +57,7 @@ class AlignConfig:
     """Thresholds (metres, degrees) and search settings; see docs/synthesis.md."""
 
     collision_depth: float = 0.05
+    limb_depth_share: float = 0.3
     seat_contact: float = 0.05
     facing_deg: float = 30.0
     support: float = 0.05
@@ -66,6 +68,10 @@ class AlignConfig:
     yaws_free: int = 12
     yaws_facing: int = 7
     coarse_frame_step: int = 12  # the quick look's frame spacing
+
+    @property
+    def rule(self) -> CollisionRule:
+        return CollisionRule(self.collision_depth, self.limb_depth_share)
 
 
 @dataclasses.dataclass
@@ -125,9 +131,11 @@ class PreparedScene:
         default_factory=dict)
 
     def tree_without(self, target: SceneObject) -> cKDTree:
-        """The collision tree without the target's points (for the contact vertices)."""
+        """The collision tree without the target's points and those of the objects resting
+        on it (pillows on a bed, cushions on a sofa), for the parts that touch it."""
         if target.id not in self._target_trees:
-            keep = self.solid & (self.scene.instance_ids != target.id)
+            group = [target.id, *resting_on(self.scene, target)]
+            keep = self.solid & ~np.isin(self.scene.instance_ids, group)
             self._target_trees[target.id] = (cKDTree(self.scene.points[keep]), keep)
         return self._target_trees[target.id][0]
 
@@ -325,18 +333,18 @@ def check_support(pm: PreparedMotion, ps: PreparedScene, cand: Candidates,
     return ok.all(axis=1) & np.isfinite(cand.z)
 
 
-def collision_depth(pm: PreparedMotion, ps: PreparedScene, target: SceneObject | None,
-                    cand: Candidates, frames: np.ndarray, sample_ids: np.ndarray,
-                    config: AlignConfig, timing: Timing | None = None,
-                    stop_at: float | None = None) -> np.ndarray:
-    """The deepest penetration of a scene point into the body's capsules, per candidate,
-    over ``frames`` x capsule axis samples ``sample_ids`` (see ``body_volume``).
+def collision_excess(pm: PreparedMotion, ps: PreparedScene, target: SceneObject | None,
+                     cand: Candidates, frames: np.ndarray, sample_ids: np.ndarray,
+                     timing: Timing | None = None, stop_early: bool = False) -> np.ndarray:
+    """How far the deepest scene point passes beyond what the collision rule allows
+    (``body_volume.CollisionRule``: into a capsule's core), per candidate, over ``frames``
+    x capsule axis samples ``sample_ids``; 0 where no point does (no collision).
 
-    With ``stop_at``, frames are visited in order and a candidate already deeper than it
-    is not queried further (its value is then only known to exceed ``stop_at``)."""
+    With ``stop_early``, frames are visited in order and a candidate that already collides
+    is not queried further (its value is then only known to be positive)."""
     depth = np.zeros(len(cand))
     transforms = cand.transforms(pm)
-    radius = pm.capsule_radius[sample_ids]
+    radius = pm.capsule_core[sample_ids]
     exempt = (pm.capsule_exempt[sample_ids] if target is not None
               else np.zeros(len(sample_ids), dtype=bool))
     groups = [(ps.tree, ~exempt)]
@@ -358,8 +366,8 @@ def collision_depth(pm: PreparedMotion, ps: PreparedScene, target: SceneObject |
                 timing.tree_s += time.perf_counter() - start
             gap = radius[mask][None] - dist.reshape(len(idx), -1)
             depth[idx] = np.maximum(depth[idx], np.maximum(gap, 0.0).max(axis=1))
-        if stop_at is not None:
-            alive &= depth <= stop_at
+        if stop_early:
+            alive &= depth <= 0.0
     return depth
 
 
@@ -375,6 +383,8 @@ def evaluate(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
              config: AlignConfig, *, exhaustive: bool = False,
              cand: Candidates | None = None) -> AlignResult:
     """Accept or reject every candidate placement for ``target`` (see the module doc)."""
+    if pm.rule != config.rule:
+        raise ValueError(f"motion prepared under {pm.rule}, aligned under {config.rule}")
     start = time.perf_counter()
     timing = Timing()
     cand = candidates(pm, ps, target, config) if cand is None else cand
@@ -385,11 +395,10 @@ def evaluate(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
     if exhaustive:
         contact, facing = check_contact(pm, ps, target, cand, config)
         support = check_support(pm, ps, cand, config)
-        depth = collision_depth(pm, ps, target, cand, all_frames, all_samples, config, timing)
-        accepted = contact & facing & support & (depth <= config.collision_depth)
+        clear = collision_excess(pm, ps, target, cand, all_frames, all_samples, timing) <= 0
+        accepted = contact & facing & support & clear
         for ok, reason in ((contact, "no contact"), (facing, "facing"),
-                           (support, "feet off the floor"),
-                           (depth <= config.collision_depth, "collision")):
+                           (support, "feet off the floor"), (clear, "collision")):
             reasons[reason] += int((~ok).sum())
     else:
         alive = np.ones(count, dtype=bool)
@@ -408,10 +417,8 @@ def evaluate(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
             frames = np.unique(np.concatenate([[pm.anchor],
                                                all_frames[::config.coarse_frame_step],
                                                [all_frames[-1]]]))
-            depth = collision_depth(pm, ps, target, cand.subset(idx), frames,
-                                    all_samples[::4], config, timing,
-                                    stop_at=config.collision_depth)
-            bad = depth > config.collision_depth
+            bad = collision_excess(pm, ps, target, cand.subset(idx), frames,
+                                   all_samples[::4], timing, stop_early=True) > 0
             reasons["collision"] += int(bad.sum())
             alive[idx[bad]] = False
         # 2: the whole clip, every sample, where spheres over spans of frames and sets of
@@ -424,7 +431,7 @@ def evaluate(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
             transforms = cand.subset(idx).transforms(pm)
             stats: dict[str, float] = {}
             bad = sweep.collides(pm.capsule_axes, tree, transforms[:, :3, :3],
-                                 transforms[:, :3, 3], config.collision_depth, stats)
+                                 transforms[:, :3, 3], 0.0, stats)
             timing.tree_s += stats.get("tree_s", 0.0)
             reasons["collision"] += int(bad.sum())
             alive[idx[bad]] = False

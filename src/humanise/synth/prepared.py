@@ -19,6 +19,7 @@ from scipy.spatial.transform import Rotation
 from humanise.errors import UserError
 from humanise.io_utils import atomic_path
 from humanise.motion.types import Motion
+from humanise.synth.body_volume import CollisionRule
 from humanise.synth.sweep import SweepTree
 from humanise.synth.targets import contact_kind
 
@@ -27,7 +28,7 @@ if TYPE_CHECKING:
     from humanise.synth.body_volume import Capsules
 
 FORMAT = "humanise.prepared_motion"
-VERSION = 1
+VERSION = 2
 SUPPORT_PROBE = 0.02  # metres: the support check probes the floor under planted feet this often
 MAX_PROBES = 4000
 
@@ -46,8 +47,10 @@ class PreparedMotion:
     planted: np.ndarray  # [M, 3] planted foot points (one per SUPPORT_PROBE of ground)
     capsule_axes: np.ndarray  # [T, S, 3] samples along the bones' axes, float32
     capsule_radius: np.ndarray  # [S]
+    capsule_core: np.ndarray  # [S] no scene point may come closer to the axis (CollisionRule)
     capsule_exempt: np.ndarray  # [S] bool: may touch the target (sit, stand up, lie down)
     rest_pelvis: np.ndarray
+    rule: CollisionRule
     sweeps: tuple[SweepTree | None, SweepTree | None]  # (the others, the exempt samples)
 
 
@@ -58,9 +61,10 @@ def _heading(motion_rotvec: np.ndarray, pelvis: np.ndarray, neck: np.ndarray) ->
     return float(np.arctan2(forward[1], forward[0]))
 
 
-def prepare_motion(motion: Motion, model: BodyModel,
-                   action: str | None = None) -> PreparedMotion:
-    """Pose ``motion`` (as ``action``, by default its own) and gather what alignment needs."""
+def prepare_motion(motion: Motion, model: BodyModel, action: str | None = None,
+                   rule: CollisionRule | None = None) -> PreparedMotion:
+    """Pose ``motion`` (as ``action``, by default its own) and gather what alignment needs
+    under the collision ``rule`` (the sweep's bounds depend on it)."""
     from humanise.body.regions import regions
     from humanise.motion.measures import CONTACT_HEIGHT, pose, rest_pelvis
     from humanise.synth.body_volume import SEATED_BONES
@@ -95,17 +99,21 @@ def prepare_motion(motion: Motion, model: BodyModel,
               else capsules.exempt(SEATED_BONES) if kind == "seat"
               else np.ones(len(capsules.radius), dtype=bool))
     axes = capsules.samples(posed.joints).astype(np.float32)
+    rule = rule or CollisionRule()
+    core = rule.core(capsules.radius)
     return PreparedMotion(
         motion=motion, action=action, anchor=int(anchor), ref_xy=pelvis[anchor, :2].copy(),
         ref_angle=heading, anchor_vertices=at_anchor.copy(), patch=patch,
         planted=points[first], capsule_axes=axes, capsule_radius=capsules.radius,
-        capsule_exempt=exempt, rest_pelvis=np.asarray(rest_pelvis(model, motion.betas)),
-        sweeps=_sweeps(axes, capsules.radius, exempt))
+        capsule_core=core, capsule_exempt=exempt,
+        rest_pelvis=np.asarray(rest_pelvis(model, motion.betas)), rule=rule,
+        sweeps=_sweeps(axes, core, exempt))
 
 
-def _sweeps(axes: np.ndarray, radius: np.ndarray, exempt: np.ndarray
+def _sweeps(axes: np.ndarray, core: np.ndarray, exempt: np.ndarray
             ) -> tuple[SweepTree | None, SweepTree | None]:
-    built = [SweepTree.build(axes, np.flatnonzero(mask), radius) if mask.any() else None
+    """Sweep trees over the core radii (a point collides within them: depth 0)."""
+    built = [SweepTree.build(axes, np.flatnonzero(mask), core) if mask.any() else None
              for mask in (~exempt, exempt)]
     return built[0], built[1]
 
@@ -122,7 +130,7 @@ def _capsules(model: BodyModel) -> Capsules:
 
 
 _ARRAYS = ("ref_xy", "anchor_vertices", "patch", "planted", "capsule_axes", "capsule_radius",
-           "capsule_exempt", "rest_pelvis")
+           "capsule_core", "capsule_exempt", "rest_pelvis")
 
 
 def save_prepared(prepared: PreparedMotion, path: str | Path) -> None:
@@ -130,6 +138,7 @@ def save_prepared(prepared: PreparedMotion, path: str | Path) -> None:
     header = {"format": FORMAT, "version": VERSION, "action": prepared.action,
               "anchor": prepared.anchor, "ref_angle": prepared.ref_angle,
               "num_frames": prepared.motion.num_frames,
+              "rule": dataclasses.asdict(prepared.rule),
               "sweeps": [sweep is not None for sweep in prepared.sweeps]}
     arrays = {name: np.asarray(getattr(prepared, name)) for name in _ARRAYS}
     for k, sweep in enumerate(prepared.sweeps):
@@ -141,13 +150,19 @@ def save_prepared(prepared: PreparedMotion, path: str | Path) -> None:
         np.savez(f, **arrays)  # type: ignore[arg-type]
 
 
-def load_prepared(path: str | Path, motion: Motion) -> PreparedMotion:
-    """Read a ``save_prepared`` file for ``motion`` (numpy only)."""
+def load_prepared(path: str | Path, motion: Motion,
+                  rule: CollisionRule | None = None) -> PreparedMotion:
+    """Read a ``save_prepared`` file for ``motion``, prepared under ``rule`` (numpy only)."""
+    rule = rule or CollisionRule()
     try:
         with np.load(path, allow_pickle=False) as data:
             header = json.loads(str(data["header_json"]))
-            if header.get("format") != FORMAT or header.get("num_frames") != motion.num_frames:
+            if (header.get("format") != FORMAT or header.get("version") != VERSION
+                    or header.get("num_frames") != motion.num_frames):
                 raise UserError("not a prepared motion for this clip", path)
+            if header.get("rule") != dataclasses.asdict(rule):
+                raise UserError(f"prepared under another collision rule {header.get('rule')}",
+                                path)
             arrays = {name: data[name] for name in _ARRAYS}
             sweeps = [SweepTree(**{f.name: data[f"sweep{k}.{f.name}"]
                                    for f in dataclasses.fields(SweepTree)}) if present else None
@@ -156,4 +171,4 @@ def load_prepared(path: str | Path, motion: Motion) -> PreparedMotion:
         raise UserError(f"unreadable prepared motion: {err}", path) from None
     return PreparedMotion(motion=motion, action=header["action"], anchor=int(header["anchor"]),
                           ref_angle=float(header["ref_angle"]), sweeps=(sweeps[0], sweeps[1]),
-                          **arrays)
+                          rule=rule, **arrays)

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from jaxtyping import Float
 
+from humanise.geometry.polygons import clip_halfplane, convex_overlap
 from humanise.scene.labels import NYU40_IDS
 from humanise.scene.types import Scene, SceneObject
 
@@ -125,54 +126,11 @@ def footprint_area(obj: SceneObject) -> float:
     return float(obj.size[0] * obj.size[1])
 
 
-def polygon_area(polygon: Float[np.ndarray, "K 2"]) -> float:
-    """Unsigned shoelace area of a simple polygon (0 for fewer than 3 vertices)."""
-    if len(polygon) < 3:
-        return 0.0
-    x, y = polygon[:, 0], polygon[:, 1]
-    return float(abs(x @ np.roll(y, -1) - y @ np.roll(x, -1)) / 2)
-
-
-def clip_halfplane(polygon: Float[np.ndarray, "K 2"], normal: Float[np.ndarray, "2"],
-                   offset: float) -> Float[np.ndarray, "M 2"]:
-    """The part of a convex polygon where ``p . normal <= offset`` (Sutherland-Hodgman)."""
-    out: list[np.ndarray] = []
-    n = len(polygon)
-    for k in range(n):
-        p, q = polygon[k], polygon[(k + 1) % n]
-        fp, fq = float(p @ normal) - offset, float(q @ normal) - offset
-        if fp <= _EPS:
-            out.append(p)
-        if (fp < -_EPS < _EPS < fq) or (fq < -_EPS < _EPS < fp):
-            out.append(p + (q - p) * (fp / (fp - fq)))
-    return np.array(out).reshape(-1, 2)
-
-
-def _edges_outward(polygon: Float[np.ndarray, "4 2"]) -> list[tuple[np.ndarray, float]]:
-    """The half-planes ``p . n <= c`` whose intersection is a counter-clockwise convex polygon
-    (degenerate edges are skipped)."""
-    planes = []
-    for k in range(len(polygon)):
-        p, q = polygon[k], polygon[(k + 1) % len(polygon)]
-        edge = q - p
-        length = float(np.hypot(*edge))
-        if length < 1e-12:
-            continue
-        normal = np.array([edge[1], -edge[0]]) / length  # right of the edge = outside (CCW)
-        planes.append((normal, float(normal @ p)))
-    return planes
-
-
 def overlap_area(a: SceneObject, b: SceneObject) -> float:
     """Area of ``F(a) & F(b)`` (square metres)."""
     if footprint_area(a) <= 0 or footprint_area(b) <= 0:
         return 0.0
-    polygon = a.footprint()
-    for normal, offset in _edges_outward(b.footprint()):
-        polygon = clip_halfplane(polygon, normal, offset)
-        if len(polygon) == 0:
-            return 0.0
-    return polygon_area(polygon)
+    return convex_overlap(a.footprint(), b.footprint())
 
 
 def footprint_distances(objects: list[SceneObject]) -> Float[np.ndarray, "N N"]:

@@ -33,3 +33,4 @@ def usable(obj: SceneObject, action: str) -> bool:
 def contact_kind(action: str) -> str:
     """What the anchor frame touches: a seat, a lying surface or nothing (a walk's end)."""
     return {"sit": "seat", "stand_up": "seat", "lie_down": "surface"}.get(action, "none")
+
