@@ -10,23 +10,26 @@ from tests.cli.test_cli import run
 
 def test_synth_then_report(tmp_path):
     out = tmp_path / "demo"
-    result = run("synth", "--scenes", "procedural:2", "--motions", "procedural:4",
+    result = run("synth", "--scenes", "procedural:2", "--motions", "procedural:1",
                  "--points-per-m2", "400", "--per-pair", "2", "--out", str(out))
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout.strip().splitlines()[-1])
-    assert summary["pairs"] == 8
     dataset = open_dataset(out)
+    pairs = dataset.manifest["pairs"]
+    assert summary["pairs"] == sum(len(clips) for clips in pairs.values()) > 10
     assert len(dataset) == sum(summary["accepted"].values()) > 0
-    per_pair: dict[tuple[str, str], int] = {}
+    per_target: dict[tuple[str, str, int], int] = {}
     for record in dataset.metadata():
-        key = (record["scene_id"], record["source_motion_id"])
-        per_pair[key] = per_pair.get(key, 0) + 1
-    assert max(per_pair.values()) <= 2
+        # a fitted clip is aligned with the targets it was made for, up to 2 samples each
+        assert record["target_object_id"] in pairs[record["scene_id"]][record["source_motion_id"]]
+        key = (record["scene_id"], record["source_motion_id"], record["target_object_id"])
+        per_target[key] = per_target.get(key, 0) + 1
+    assert max(per_target.values()) <= 2
     report = run("data", "report", str(out), "--json")
     assert report.returncode == 0, report.stderr
     stats = json.loads(report.stdout)
     assert stats["samples"] == len(dataset) and (out / "report" / "counts.png").exists()
-    again = run("synth", "--scenes", "procedural:2", "--motions", "procedural:4",
+    again = run("synth", "--scenes", "procedural:2", "--motions", "procedural:1",
                 "--points-per-m2", "400", "--per-pair", "2", "--out", str(out))
     assert again.returncode == 0 and json.loads(again.stdout.strip().splitlines()[-1]) == summary
 

@@ -21,7 +21,7 @@ from humanise.synth.pipeline import CRASH_ENV, SynthConfig, synthesize
 from humanise.synth.prepared import prepare_motion
 from humanise.synth.targets import usable
 
-CONFIG = SynthConfig(scenes="procedural:3", motions="procedural:8", points_per_m2=400.0)
+CONFIG = SynthConfig(scenes="procedural:3", motions="procedural:1", points_per_m2=400.0)
 KEYS = {"sample_id", "split", "scene_id", "action", "text", "target_object_id", "target_label",
         "anchor_object_ids", "relation", "T_scene_motion", "anchor_frame", "source_motion_id",
         "motion"}
@@ -32,6 +32,12 @@ def reference(tmp_path_factory):
     out = tmp_path_factory.mktemp("synth") / "ref"
     summary = synthesize(CONFIG, out, workers=1, progress=False)
     return out, summary
+
+
+def first_pair(out, scene_id: str, action: str) -> str:
+    """``<scene>/<motion>`` of the scene's first pair of ``action`` in the manifest."""
+    pairs = json.loads((out / "manifest.json").read_text())["pairs"][scene_id]
+    return f"{scene_id}/{next(m for m in pairs if m.startswith(action))}"
 
 
 def same_dataset(a, b) -> None:
@@ -76,7 +82,7 @@ def test_identical_for_worker_counts_and_ray_even_after_a_worker_dies(reference,
     same_dataset(out, local)
     # Ray: a worker dies on one pair (a hard exit); the task is retried and nothing is lost
     marker = tmp_path / "crashed"
-    os.environ[CRASH_ENV] = f"proc0001/sit_00001:{marker}"
+    os.environ[CRASH_ENV] = f"{first_pair(out, 'proc0001', 'sit')}:{marker}"
     try:
         synthesize(CONFIG, tmp_path / "ray", workers=2, backend="ray", progress=False)
     finally:
@@ -89,12 +95,12 @@ def test_a_killed_run_resumes_with_nothing_lost_or_duplicated(reference, tmp_pat
     out, _ = reference
     target = tmp_path / "killed"
     args = [sys.executable, "-m", "humanise.cli.main", "synth", "--scenes", "procedural:3",
-            "--motions", "procedural:8", "--points-per-m2", "400", "--out", str(target)]
-    env = {**os.environ, CRASH_ENV: f"proc0002/walk_00000:{tmp_path / 'marker'}"}
+            "--motions", "procedural:1", "--points-per-m2", "400", "--out", str(target)]
+    env = {**os.environ, CRASH_ENV: f"{first_pair(out, 'proc0002', 'walk')}:{tmp_path / 'marker'}"}
     first = subprocess.run(args, env=env, capture_output=True, text=True, timeout=600)
     assert first.returncode == 17  # died mid-run
     done = list((target / "shards").rglob("*.npz"))
-    assert 0 < len(done) < 24
+    assert 0 < len(done) < len(list((out / "shards").rglob("*.npz")))
     assert not list(target.rglob("*.tmp*"))  # nothing half-written
     second = subprocess.run(args, capture_output=True, text=True, timeout=600)
     assert second.returncode == 0, second.stderr
@@ -127,7 +133,8 @@ def test_prepared_motions_round_trip(reference, tmp_path):
     from humanise.synth.prepared import load_prepared, save_prepared
 
     out, _ = reference
-    motion = load_motion(out / "motions" / "sit_00000.npz")
+    sit_id = first_pair(out, "proc0000", "sit").split("/")[1]
+    motion = load_motion(out / "motions" / f"{sit_id}.npz")
     fresh = prepare_motion(motion, body.load("anny"))
     save_prepared(fresh, tmp_path / "p.npz")
     loaded = load_prepared(tmp_path / "p.npz", motion)
@@ -149,18 +156,19 @@ def test_bad_inputs_are_counted_not_fatal(reference, tmp_path):
     out, _ = reference
     motions = tmp_path / "motions"
     motions.mkdir()
-    shutil.copy(out / "motions" / "sit_00000.npz", motions / "good.npz")
+    ids = {a: first_pair(out, "proc0000", a).split("/")[1] for a in ("sit", "walk")}
+    shutil.copy(out / "motions" / f"{ids['sit']}.npz", motions / "good.npz")
     (motions / "corrupt.npz").write_bytes(b"not a zip file")
-    unlabelled = load_motion(out / "motions" / "walk_00000.npz")
+    unlabelled = load_motion(out / "motions" / f"{ids['walk']}.npz")
     unlabelled.action = None
     save_motion(unlabelled, motions / "unlabelled.npz")
-    save_motion(load_motion(out / "motions" / "walk_00001.npz").slice(0, 20),
+    save_motion(load_motion(out / "motions" / f"{ids['walk']}.npz").slice(0, 20),
                 motions / "short.npz")
     config = SynthConfig(scenes="procedural:1", motions=str(motions), points_per_m2=400.0)
     synthesize(config, tmp_path / "ds", progress=False)
     bad = {b["id"]: b["reason"] for b in open_dataset(tmp_path / "ds").manifest["bad_inputs"]}
     assert set(bad) == {"corrupt", "unlabelled", "short"}
-    assert "not a readable .npz" in bad["corrupt"] and "action" in bad["unlabelled"]
+    assert ".npz" in bad["corrupt"] and "action" in bad["unlabelled"]
     assert "too short" in bad["short"]
     with pytest.raises(UserError, match="another config"):
         synthesize(SynthConfig(scenes="procedural:1", motions=str(motions), seed=5,

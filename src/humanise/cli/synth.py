@@ -15,7 +15,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "(HUMANISE's dataset pipeline). Work is split into (scene, motion) "
                     "pairs, each written atomically: a re-run with the same options resumes. "
                     "The output is identical for any --workers and either --backend.",
-        epilog="example: humanise synth --scenes procedural:20 --motions procedural:16 "
+        epilog="example: humanise synth --scenes procedural:20 --motions procedural:4 "
                "--out data/demo")
     parser.add_argument("--scenes", required=True,
                         help="folder of scenes (.npz, .glb/.gltf, .ply, ScanNet folders) or "
@@ -23,7 +23,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                              "office, dining room, bathroom)")
     parser.add_argument("--motions", required=True,
                         help="folder of motions (.npz, .bvh; labelled with an action) or "
-                             "procedural:N (N clips spread over walk, sit, stand_up, lie_down)")
+                             "procedural:N: clips fitted to each scene's targets, N per "
+                             "action and scene (2N lie down; every usable target gets one)")
     parser.add_argument("--out", type=Path, required=True, help="dataset folder")
     parser.add_argument("--seed", type=int, default=0, help="global seed (default 0)")
     parser.add_argument("--per-pair", type=int, default=1,

@@ -11,14 +11,13 @@ See docs/synthesis.md for the files.
 from __future__ import annotations
 
 import functools
-import json
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any, overload
 
 import numpy as np
 
-from humanise.errors import UserError
+from humanise.data.format import pairs, read_manifest, read_records, scene_path, shard_path
 from humanise.motion.types import Motion
 from humanise.scene.types import Scene
 
@@ -61,7 +60,7 @@ class Dataset(Sequence[dict[str, Any]]):
         return [meta for _, _, meta in self._index]
 
     def scene(self, scene_id: str) -> Scene:
-        return _load_scene(self.root / "scenes" / f"{scene_id}.npz")
+        return _load_scene(scene_path(self.root, scene_id))
 
     @property
     def splits(self) -> dict[str, str]:
@@ -83,24 +82,13 @@ def _shard_arrays(path: Path) -> dict[str, np.ndarray]:
 
 def open_dataset(root: str | Path) -> Dataset:
     root = Path(root)
-    manifest_path = root / "manifest.json"
-    if not manifest_path.is_file():
-        raise UserError("not a humanise dataset: no manifest.json", root)
-    try:
-        manifest = json.loads(manifest_path.read_text())
-    except json.JSONDecodeError as err:
-        raise UserError(f"unreadable manifest ({err})", manifest_path) from None
-    if manifest.get("format") != "humanise.dataset":
-        raise UserError("not a humanise dataset manifest", manifest_path)
+    manifest = read_manifest(root)
     index = []
-    for scene_id in manifest["scenes"]:
+    for scene_id, motion_id in pairs(manifest):
         split = manifest["splits"][scene_id]
-        for motion_id in manifest["motions"]:
-            path = root / "shards" / scene_id / f"{motion_id}.npz"
-            if not path.exists():
-                continue  # an unfinished run: its finished part is readable
-            with np.load(path, allow_pickle=False) as data:
-                records = json.loads(str(data["records_json"]))
-            for k, record in enumerate(records):
-                index.append((path, k, {**record, "split": split}))
+        path = shard_path(root, scene_id, motion_id)
+        if not path.exists():
+            continue  # an unfinished run: its finished part is readable
+        for k, record in enumerate(read_records(path)):
+            index.append((path, k, {**record.as_dict(), "split": split}))
     return Dataset(root, manifest, index)

@@ -34,6 +34,7 @@ from tqdm import tqdm
 from humanise.body.regions import regions
 from humanise.body.types import BodyModel
 from humanise.data.dataset import Dataset
+from humanise.data.format import pairs, read_stats, shard_path
 from humanise.geometry.triangles import vertex_faces
 from humanise.io_utils import atomic_path, write_text_atomic
 from humanise.motion import measures
@@ -88,15 +89,14 @@ def build_report(dataset: Dataset, model: BodyModel, progress: bool = True) -> d
     meta = dataset.metadata()
     reasons: Counter[str] = Counter()
     candidates = 0
-    from humanise.synth.shard import read_stats, shard_path
-
-    for scene_id in dataset.manifest["scenes"]:
-        for motion_id in dataset.manifest["motions"]:
-            path = shard_path(dataset.root, scene_id, motion_id)
-            if path.exists():
-                stats = read_stats(path)
-                reasons.update(stats["reasons"])
-                candidates += stats["candidates"]
+    hit: Counter[str] = Counter()
+    for scene_id, motion_id in pairs(dataset.manifest):
+        path = shard_path(dataset.root, scene_id, motion_id)
+        if path.exists():
+            stats = read_stats(path)
+            reasons.update(stats["reasons"])
+            candidates += stats["candidates"]
+            hit.update({f"{scene_id}/{t}/{stats['action']}" for t in stats["targets_hit"]})
     quality: dict[str, list[float]] = {}
     per_action: dict[str, dict[str, list[float]]] = {}
     by_scene: dict[str, list[int]] = {}
@@ -134,6 +134,7 @@ def build_report(dataset: Dataset, model: BodyModel, progress: bool = True) -> d
         "clip_length_frames": {"histogram": _histogram(lengths, 10), **_summary(lengths)},
         "sentence_length_words": {"histogram": _histogram(words, 1), **_summary(words)},
         "candidates_evaluated": candidates,
+        "yield": _yield(dataset.manifest, hit),
         "reject_reasons": dict(reasons.most_common()),
         "bad_inputs": dataset.manifest.get("bad_inputs", []),
         "quality": {key: _summary(v) for key, v in quality.items()},
@@ -143,6 +144,20 @@ def build_report(dataset: Dataset, model: BodyModel, progress: bool = True) -> d
                               for a, q in per_action.items()},
         "_values": {"lengths": lengths, "words": words, **quality},
     }
+
+
+def _yield(manifest: dict[str, Any], hit: Counter[str]) -> dict[str, Any]:
+    """Per action: usable (target, action) pairs in the scenes, those a fitted clip was made
+    for, and the share of the usable ones that gave an accepted sample."""
+    usable, fitted = manifest.get("usable_pairs", {}), manifest.get("fitted_pairs", {})
+    got = Counter(key.rsplit("/", 1)[1] for key in hit)
+    out = {a: {"usable": usable.get(a, 0), "fitted": fitted.get(a, 0), "hit": got[a],
+               "share": got[a] / usable[a] if usable.get(a) else None}
+           for a in sorted(set(usable) | set(got))}
+    total = sum(usable.values())
+    out["all"] = {"usable": total, "fitted": sum(fitted.values()), "hit": sum(got.values()),
+                  "share": sum(got.values()) / total if total else None}
+    return out
 
 
 def _histogram(values: list[int], width: int) -> dict[str, int]:

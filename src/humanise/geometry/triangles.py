@@ -65,14 +65,16 @@ def vertex_faces(faces: Int[np.ndarray, "F 3"], num_vertices: int) -> Int[np.nda
 
 def signed_distance(points: Float[np.ndarray, "N 3"], vertices: Float[np.ndarray, "V 3"],
                     faces: Int[np.ndarray, "F 3"], around: Int[np.ndarray, "V D"] | None = None,
-                    k: int = 4) -> Float[np.ndarray, " N"]:
+                    k: int = 4, tree: cKDTree | None = None) -> Float[np.ndarray, " N"]:
     """Distance from each point to the mesh surface, negative inside (see the module doc).
     The closest triangle is searched among those around the ``k`` nearest vertices;
-    ``around`` is ``vertex_faces(faces, V)`` (pass it when calling often)."""
+    ``around`` is ``vertex_faces(faces, V)`` and ``tree`` a ``cKDTree`` over the vertices
+    (pass them when calling often)."""
     if not len(points):
         return np.zeros(0)
     around = vertex_faces(faces, len(vertices)) if around is None else around
-    _, nearest = cKDTree(vertices).query(points, k=min(k, len(vertices)))
+    tree = cKDTree(vertices) if tree is None else tree
+    _, nearest = tree.query(points, k=min(k, len(vertices)))
     cand = around[np.asarray(nearest).reshape(len(points), -1)].reshape(len(points), -1)
     rows, cols = np.nonzero(cand >= 0)
     tri = vertices[faces[cand[rows, cols]]]  # [M, 3, 3]

@@ -123,14 +123,20 @@ def points_inside(vertices: np.ndarray, faces: np.ndarray, points: np.ndarray,
     ``vertices [V,3]``: behind the surface, at most ``INSIDE_RANGE`` from it (HUMANISE,
     Appendix B), with the closest point on the surface taken over its triangles
     (``geometry.triangles.signed_distance``; ``around``: its ``vertex_faces``)."""
+    from scipy.spatial import cKDTree
+
     from humanise.geometry.triangles import signed_distance
 
     centre = vertices.mean(axis=0)
     near = np.asarray(tree.query_ball_point(
         centre, float(np.linalg.norm(vertices - centre, axis=-1).max()) + 0.05), dtype=np.int64)
+    if len(near):  # only points near the surface can be at most INSIDE_RANGE inside it
+        body = cKDTree(vertices)
+        gap, _ = body.query(points[near], k=1, distance_upper_bound=INSIDE_RANGE + 0.05)
+        near = near[np.isfinite(gap)]
     if not len(near):
         return Inside(near, np.zeros(0))
-    signed = signed_distance(points[near], vertices, faces, around)
+    signed = signed_distance(points[near], vertices, faces, around, tree=body)
     inside = (signed < 0) & (signed > -INSIDE_RANGE)
     return Inside(near[inside], -signed[inside])
 

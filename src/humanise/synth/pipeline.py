@@ -21,17 +21,16 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from humanise.data.format import FORMAT, VERSION, read_stats, shard_path
 from humanise.errors import UserError
 from humanise.io_utils import write_text_atomic
 from humanise.synth.align import AlignConfig
 from humanise.synth.executors import executor
-from humanise.synth.shard import read_stats, run_pair, shard_path
-from humanise.synth.sources import motion_items, prepare_inputs, scene_items
+from humanise.synth.shard import run_pair
+from humanise.synth.sources import fitted_per_action, motion_items, prepare_inputs, scene_items
 
 log = logging.getLogger(__name__)
 
-FORMAT = "humanise.dataset"
-VERSION = 1
 BACKENDS = ("local", "ray")
 
 
@@ -77,8 +76,9 @@ def tasks(jobs: list[tuple[str, str]], workers: int, smallest: int
     return groups
 
 
-def run_pairs(out: Path, scene_id: str, motion_ids: list[str], config: dict) -> list[dict]:
-    return [run_pair(out, scene_id, m, config) for m in motion_ids]
+def run_pairs(out: Path, scene_id: str, motion_ids: list[str], config: dict,
+              targets: dict[str, list[int] | None]) -> list[dict]:
+    return [run_pair(out, scene_id, m, config, targets[m]) for m in motion_ids]
 
 
 CRASH_ENV = "HUMANISE_SYNTH_CRASH_ONCE"
@@ -132,20 +132,24 @@ def synthesize(config: SynthConfig, out: Path, *, workers: int = 1, backend: str
 
 def _synthesize(config: SynthConfig, config_dict: dict, out: Path, run: Any, model: Any,
                 progress: bool, on_result: Callable[[dict], None] | None) -> dict:
-    scenes, motions, bad = prepare_inputs(scene_items(config.scenes),
-                                          motion_items(config.motions), out, model,
-                                          config.points_per_m2, run)
+    per_action = fitted_per_action(config.motions)
+    inputs = prepare_inputs(scene_items(config.scenes), motion_items(config.motions), out,
+                            model, config.points_per_m2, config.align.rule, run,
+                            None if per_action is None else (config.seed, per_action),
+                            progress)
+    scenes, motions, bad = inputs.scenes, inputs.motions, inputs.bad
     if not scenes or not motions:
         raise UserError(f"nothing to synthesise: {len(scenes)} usable scenes, {len(motions)} "
                         f"usable motions ({len(bad)} bad inputs: "
                         f"{bad[0]['reason'] if bad else 'none'})")
     manifest = {"format": FORMAT, "version": VERSION, "config": config_dict,
                 "scenes": scenes, "motions": motions, "splits": split_scenes(scenes, config.seed),
-                "bad_inputs": bad, "complete": False}
+                "pairs": inputs.pairs, "usable_pairs": inputs.usable,
+                "fitted_pairs": inputs.fitted, "bad_inputs": bad, "complete": False}
     manifest_path = out / "manifest.json"
     write_text_atomic(manifest_path, json.dumps(manifest, indent=1))
 
-    jobs = [(s, m) for s in scenes for m in motions]
+    jobs = [(s, m) for s in scenes for m in inputs.pairs[s]]
     todo = [job for job in jobs if not shard_path(out, *job).exists()]
     accepted: Counter[str] = Counter()
     reasons: Counter[str] = Counter()
@@ -156,7 +160,8 @@ def _synthesize(config: SynthConfig, config_dict: dict, out: Path, run: Any, mod
             reasons.update(stats["reasons"])
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc="synth", unit="pair",
                disable=not progress)
-    handles = [run.submit(run_pairs, out, s, ms, config_dict)
+    handles = [run.submit(run_pairs, out, s, ms, config_dict,
+                          {m: inputs.pairs[s][m] for m in ms})
                for s, ms in tasks(todo, run.workers, run.min_pairs_per_task)]
     for stats in (stats for batch in run.completed(handles) for stats in batch):
         accepted[stats["action"]] += stats["accepted"]

@@ -12,7 +12,6 @@ depend on which worker ran it, or when.
 
 from __future__ import annotations
 
-import json
 import time
 import zlib
 from collections import Counter, OrderedDict
@@ -22,7 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from humanise.io_utils import atomic_path
+from humanise.data.format import Sample, prepared_path, read_stats, shard_path, write_shard
+from humanise.errors import UserError
 from humanise.synth.align import AlignConfig, candidates, choose, evaluate, prepare_scene
 from humanise.synth.prepared import load_prepared
 from humanise.synth.targets import usable
@@ -57,14 +57,6 @@ def pair_rng(seed: int, scene_id: str, motion_id: str) -> np.random.Generator:
                                   zlib.crc32(motion_id.encode())])
 
 
-def shard_path(out: Path, scene_id: str, motion_id: str) -> Path:
-    return out / "shards" / scene_id / f"{motion_id}.npz"
-
-
-def prepared_path(out: Path, motion_id: str) -> Path:
-    return out / "prepared" / f"{motion_id}.npz"
-
-
 def _key(path: Path) -> str:
     return f"{path.resolve()}@{path.stat().st_mtime_ns}"
 
@@ -77,20 +69,26 @@ def _scene(path: Path) -> tuple[Any, Any, Any]:
     return scene, prepare_scene(scene), SceneRelations.of(scene)
 
 
-def _prepared(out: Path, motion_id: str) -> Any:
+def _prepared(out: Path, motion_id: str, align: AlignConfig) -> Any:
     from humanise.motion import load_motion
 
     motion = load_motion(out / "motions" / f"{motion_id}.npz")
-    return load_prepared(prepared_path(out, motion_id), motion)
+    return load_prepared(prepared_path(out, motion_id), motion, align.rule)
 
 
-def run_pair(out: Path, scene_id: str, motion_id: str, config: dict[str, Any]) -> dict:
-    """Synthesise one pair and write its shard; returns its stats."""
+def run_pair(out: Path, scene_id: str, motion_id: str, config: dict[str, Any],
+             target_ids: list[int] | None = None) -> dict:
+    """Synthesise one pair and write its shard; returns its stats. ``target_ids``: the
+    targets a fitted clip was made for (``per_pair`` samples for each), else any usable
+    one (``per_pair`` samples in all)."""
     from humanise.synth.language import describe
 
     path = shard_path(out, scene_id, motion_id)
     if path.exists():
-        return read_stats(path)
+        try:
+            return read_stats(path)
+        except UserError:  # a broken shard (a disk fault, a copy cut short): make it again
+            path.unlink()
     from humanise.synth.pipeline import crash_once
 
     crash_once(scene_id, motion_id)
@@ -99,72 +97,55 @@ def run_pair(out: Path, scene_id: str, motion_id: str, config: dict[str, Any]) -
     scene_file = out / "scenes" / f"{scene_id}.npz"
     scene, prepared_scene, relations = _SCENES.get(_key(scene_file), lambda: _scene(scene_file))
     prepared = _MOTIONS.get(_key(prepared_path(out, motion_id)),
-                            lambda: _prepared(out, motion_id))
+                            lambda: _prepared(out, motion_id, align))
     motion = prepared.motion
     rng = pair_rng(config["seed"], scene_id, motion_id)
-    k = int(config["per_pair"])
+    per_pair = int(config["per_pair"])
     reasons: Counter[str] = Counter()
     evaluated = 0
     tree_s = 0.0
-    samples: list[tuple[Any, dict]] = []
-    targets = [o for o in scene.objects if usable(o, prepared.action)]
+    samples: list[tuple[Any, Sample]] = []
+    targets = [o for o in scene.objects if usable(o, prepared.action)
+               and (target_ids is None or o.id in target_ids)]
+    k = per_pair if target_ids is None else per_pair * len(targets)
     if not targets:
         reasons["no usable target"] += 1
     for index in rng.permutation(len(targets)):
         if len(samples) >= k:
             break
         target = targets[int(index)]
+        k_target = len(samples) + per_pair if target_ids is not None else k
         if describe(relations, target.id, prepared.action, rng) is None:
             reasons["no unique description"] += 1  # no sentence would single it out
             continue
         cand = candidates(prepared, prepared_scene, target, align)
         order = rng.permutation(len(cand))
         for lo in range(0, len(order), CHUNK):
-            if len(samples) >= k:
+            if len(samples) >= k_target:
                 break
             chunk = cand.subset(np.sort(order[lo:lo + CHUNK]))
             result = evaluate(prepared, prepared_scene, target, align, cand=chunk)
             evaluated += len(chunk)
             tree_s += result.timing.tree_s
             reasons.update(result.reasons)
-            for placement in choose(prepared, result, target, k - len(samples), rng):
+            for placement in choose(prepared, result, target, k_target - len(samples), rng):
                 reference = describe(relations, target.id, prepared.action, rng)
                 assert reference is not None
-                samples.append((placement, {
-                    "sample_id": f"{scene_id}__{motion_id}__{len(samples)}",
-                    "scene_id": scene_id, "action": prepared.action, "text": reference.text,
-                    "target_object_id": int(target.id), "target_label": target.label,
-                    "anchor_object_ids": [int(a) for a in reference.anchor_ids],
-                    "relation": reference.relation, "template": reference.template,
-                    "anchor_frame": int(placement.anchor_frame),
-                    "source_motion_id": motion_id, "num_frames": motion.num_frames,
-                }))
+                samples.append((placement, Sample(
+                    sample_id=f"{scene_id}__{motion_id}__{len(samples)}",
+                    scene_id=scene_id, action=prepared.action, text=reference.text,
+                    target_object_id=int(target.id), target_label=target.label,
+                    anchor_object_ids=tuple(int(a) for a in reference.anchor_ids),
+                    relation=reference.relation, template=reference.template,
+                    anchor_frame=int(placement.anchor_frame), source_motion_id=motion_id,
+                    num_frames=motion.num_frames)))
+    hit = sorted({r.target_object_id for _, r in samples})
     stats = {"scene_id": scene_id, "motion_id": motion_id, "action": prepared.action,
-             "candidates": evaluated, "accepted": len(samples),
+             "candidates": evaluated, "accepted": len(samples), "targets_hit": hit,
              "reasons": dict(reasons), "seconds": round(time.perf_counter() - start, 4),
              "tree_seconds": round(tree_s, 4)}
     write_shard(path, samples, stats)
     return stats
-
-
-def write_shard(path: Path, samples: list[tuple[Any, dict]], stats: dict) -> None:
-    arrays: dict[str, np.ndarray] = {
-        "records_json": np.array(json.dumps([r for _, r in samples], sort_keys=True)),
-        "stats_json": np.array(json.dumps(stats, sort_keys=True)),
-    }
-    if samples:
-        motions = [p.motion for p, _ in samples]
-        arrays.update({
-            "trans": np.stack([m.trans for m in motions]).astype(np.float32),
-            "global_orient": np.stack([m.global_orient for m in motions]).astype(np.float32),
-            "body_pose": np.stack([m.body_pose for m in motions]).astype(np.float32),
-            "betas": np.stack([m.betas for m in motions]).astype(np.float32),
-            "T_scene_motion": np.stack([p.T_scene_motion for p, _ in samples]),
-            "fps": np.array(float(motions[0].fps)),
-            "body_backend": np.array(motions[0].body_backend),
-        })
-    with atomic_path(path) as tmp, open(tmp, "wb") as f:
-        np.savez_compressed(f, **arrays)  # type: ignore[arg-type]
 
 
 def align_config(values: dict[str, Any]) -> AlignConfig:
@@ -172,8 +153,3 @@ def align_config(values: dict[str, Any]) -> AlignConfig:
     fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v
                               for k, v in values.items()}
     return AlignConfig(**fields)
-
-
-def read_stats(path: Path) -> dict:
-    with np.load(path, allow_pickle=False) as data:
-        return json.loads(str(data["stats_json"]))

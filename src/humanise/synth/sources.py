@@ -4,12 +4,17 @@
 keeps what is there): normalised scenes in ``DIR/scenes``, 30 fps motions on the body model
 in ``DIR/motions`` and their posed alignment data in ``DIR/prepared``. Items that cannot be
 read are listed with the reason instead of stopping the run.
+
+``--motions procedural:N`` makes clips fitted to each scene's targets
+(``humanise.synth.fitted``): each scene's plan comes back from the worker that wrote it,
+and the clips it names are made here as the plans arrive.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import re
+from collections import Counter
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -20,6 +25,7 @@ from humanise.motion.types import ACTIONS
 
 if TYPE_CHECKING:
     from humanise.body.types import BodyModel
+    from humanise.synth.body_volume import CollisionRule
 
 SCENE_SUFFIXES = (".npz", ".glb", ".gltf", ".ply")
 MOTION_SUFFIXES = (".npz", ".bvh")
@@ -29,7 +35,7 @@ _PROCEDURAL = re.compile(r"^procedural:(\d+)$")
 @dataclasses.dataclass(frozen=True)
 class Item:
     id: str
-    origin: str  # a path, "procedural:<seed>:<room type>" or "procedural:<action>:<seed>"
+    origin: str  # a path, "procedural:<seed>:<room type>" or "fitted:<action>:<bin>:..."
 
 
 def _folder_items(folder: Path, suffixes: tuple[str, ...], what: str) -> list[Item]:
@@ -58,13 +64,17 @@ def scene_items(source: str) -> list[Item]:
     return _folder_items(Path(source), SCENE_SUFFIXES, "scene")
 
 
-def motion_items(source: str) -> list[Item]:
-    """``procedural:N``: N clips spread evenly over the four actions (seeds 0, 1, ...)."""
+def fitted_per_action(source: str) -> int | None:
+    """N of ``procedural:N`` (clips fitted to each scene, ``humanise.synth.fitted``), else
+    None (a folder of clips)."""
     match = _PROCEDURAL.match(source)
-    if match:
-        count = int(match.group(1))
-        return [Item(f"{ACTIONS[k % 4]}_{k // 4:05d}", f"procedural:{ACTIONS[k % 4]}:{k // 4}")
-                for k in range(count)]
+    return int(match.group(1)) if match else None
+
+
+def motion_items(source: str) -> list[Item]:
+    """The clips of a folder; none for ``procedural:N`` (they come with the scene plans)."""
+    if fitted_per_action(source) is not None:
+        return []
     return _folder_items(Path(source), MOTION_SUFFIXES, "motion")
 
 
@@ -87,20 +97,22 @@ def prepare_scene_file(item: Item, out: Path, points_per_m2: float) -> Path:
     return path
 
 
-def prepare_motion_file(item: Item, out: Path, model: BodyModel) -> Path:
+def prepare_motion_file(item: Item, out: Path, model: BodyModel, rule: CollisionRule) -> Path:
     from humanise.motion import load, load_motion, save_motion
     from humanise.motion.procedural import procedural
+    from humanise.synth.fitted import Fit
     from humanise.synth.prepared import prepare_motion, save_prepared
     from humanise.synth.shard import prepared_path
 
     path = out / "motions" / f"{item.id}.npz"
     if path.exists():
         if not prepared_path(out, item.id).exists():  # killed in between
-            save_prepared(prepare_motion(load_motion(path), model), prepared_path(out, item.id))
+            save_prepared(prepare_motion(load_motion(path), model, rule=rule),
+                          prepared_path(out, item.id))
         return path
-    if item.origin.startswith("procedural:"):
-        _, action, seed = item.origin.split(":")
-        motion = procedural(action, int(seed), model=model)
+    if item.origin.startswith("fitted:"):
+        _, action, bin_, _, seed = item.origin.split(":")
+        motion = procedural(action, int(seed), model=model, **Fit(action, bin_).style())
     else:
         motion = load(item.origin, model)
     if motion.action not in ACTIONS:
@@ -111,7 +123,7 @@ def prepare_motion_file(item: Item, out: Path, model: BodyModel) -> Path:
         raise UserError(f"motion too short ({motion.duration:.2f} s; at least 1 s)",
                         item.origin)
     motion.source = {**motion.source, "motion_id": item.id}
-    save_prepared(prepare_motion(motion, model), prepared_path(out, item.id))
+    save_prepared(prepare_motion(motion, model, rule=rule), prepared_path(out, item.id))
     save_motion(motion, path)
     return path
 
@@ -120,37 +132,85 @@ def _bad(kind: str, item: Item, err: Exception) -> dict:
     return {"kind": kind, "id": item.id, "origin": item.origin, "reason": str(err)}
 
 
-def scene_input(item: Item, out: Path, points_per_m2: float) -> dict | None:
-    """Write one scene file (a worker task); the bad-input entry when it cannot be."""
+def scene_input(item: Item, out: Path, points_per_m2: float,
+                fitted: tuple[int, int] | None) -> dict:
+    """Write one scene file (a worker task): ``{"id", "bad"}`` with the bad-input entry
+    when it cannot be, else ``{"id", "plan"}`` with its fitted clips when ``fitted`` is
+    ``(seed, N)`` (``humanise.synth.fitted.plan_scene``)."""
     try:
-        prepare_scene_file(item, out, points_per_m2)
+        path = prepare_scene_file(item, out, points_per_m2)
+        if fitted is None:
+            return {"id": item.id, "plan": None}
+        from humanise.scene import load_scene
+        from humanise.synth.fitted import plan_scene
+
+        plan = plan_scene(load_scene(path), *fitted)
     except (UserError, ValueError, OSError) as err:
-        return _bad("scene", item, err)
-    return None
+        return {"id": item.id, "bad": _bad("scene", item, err)}
+    return {"id": item.id, "plan": {"clips": [dataclasses.asdict(c) for c in plan.clips],
+                                    "usable": plan.usable, "fitted": plan.fitted}}
+
+
+@dataclasses.dataclass
+class Inputs:
+    scenes: list[str]  # usable scene ids, in source order
+    motions: list[str]  # usable motion ids
+    bad: list[dict]  # {"kind", "id", "origin", "reason"}
+    pairs: dict[str, dict[str, list[int] | None]]  # scene -> motion -> its targets (None: any)
+    usable: dict[str, int]  # fitted clips: usable (target, action) pairs per action
+    fitted: dict[str, int]  # ... of them with a fitted clip
 
 
 def prepare_inputs(scenes: list[Item], motions: list[Item], out: Path, model: BodyModel,
-                   points_per_m2: float, run: Any = None
-                   ) -> tuple[list[str], list[str], list[dict]]:
-    """Write the dataset's scene and motion files; return the ids that made it and the
-    bad inputs (``{"kind", "id", "origin", "reason"}``). The scenes go to ``run`` (an
-    executor: they need no body model) while the motions are prepared here."""
+                   points_per_m2: float, rule: CollisionRule, run: Any = None,
+                   fitted: tuple[int, int] | None = None, progress: bool = True) -> Inputs:
+    """Write the dataset's scene and motion files and say which pairs to align. The scenes
+    go to ``run`` (an executor: they need no body model) while the motions are prepared
+    here: a folder's clips first, then those the scene plans name as the plans arrive."""
     from humanise.synth.executors import Serial
 
     run = run or Serial()
-    scene_tasks = [run.submit(scene_input, item, out, points_per_m2) for item in scenes]
+    scene_tasks = [run.submit(scene_input, item, out, points_per_m2, fitted) for item in scenes]
     bad: list[dict] = []
-    good_motions = []
-    for item in tqdm(motions, desc="motions", unit="clip", leave=False):
+    good_motions: list[str] = []
+
+    def make(item: Item) -> bool:
         try:
-            prepare_motion_file(item, out, model)
-            good_motions.append(item.id)
+            prepare_motion_file(item, out, model, rule)
         except (UserError, ValueError, OSError) as err:
             bad.append(_bad("motion", item, err))
-    failed = {}
-    for entry in tqdm(run.completed(scene_tasks), total=len(scenes), desc="scenes",
-                      unit="scene", leave=False):
-        if entry is not None:
-            failed[entry["id"]] = entry
-    good_scenes = [item.id for item in scenes if item.id not in failed]
-    return good_scenes, good_motions, [failed[i.id] for i in scenes if i.id in failed] + bad
+            return False
+        good_motions.append(item.id)
+        return True
+
+    for item in tqdm(motions, desc="motions", unit="clip", leave=False, disable=not progress):
+        make(item)
+    results: dict[str, dict] = {}
+    made: dict[str, bool] = {}
+    bar = tqdm(total=len(scenes), desc="scenes", unit="scene", leave=False,
+               disable=not progress)
+    for entry in run.completed(scene_tasks):
+        results[entry["id"]] = entry
+        for clip in (entry.get("plan") or {}).get("clips", []):
+            if clip["motion_id"] not in made:
+                made[clip["motion_id"]] = make(Item(clip["motion_id"], clip["origin"]))
+        bar.update(1)
+        bar.set_postfix_str(f"{len(made)} fitted clips")
+    bar.close()
+    good_scenes = [i.id for i in scenes if "bad" not in results[i.id]]
+    pairs: dict[str, dict[str, list[int] | None]] = {}
+    usable: Counter[str] = Counter()
+    fitted_pairs: Counter[str] = Counter()
+    for scene_id in good_scenes:
+        plan = results[scene_id]["plan"]
+        if plan is None:
+            pairs[scene_id] = {m: None for m in good_motions}
+            continue
+        pairs[scene_id] = {c["motion_id"]: list(c["targets"]) for c in plan["clips"]
+                           if made[c["motion_id"]]}
+        usable.update(plan["usable"])
+        fitted_pairs.update(plan["fitted"])
+    motion_ids = sorted(good_motions) if fitted else good_motions
+    return Inputs(good_scenes, motion_ids,
+                  [results[i.id]["bad"] for i in scenes if "bad" in results[i.id]] + bad,
+                  pairs, dict(usable), dict(fitted_pairs))

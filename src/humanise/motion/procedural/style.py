@@ -40,9 +40,10 @@ class StyleSampler:
         return value
 
     def integer(self, name: str, low: int, high: int) -> int:
-        """An integer in ``[low, high]``."""
+        """An integer in ``[low, high]`` (a given value is brought into that range: the
+        bounds keep the clip feasible, e.g. within its length limit)."""
         draw = int(self.rng.integers(low, high + 1))
-        value = int(self.overrides.pop(name, draw))
+        value = min(max(int(self.overrides.pop(name, draw)), low), high)
         self.values[name] = value
         return value
 

@@ -1,0 +1,142 @@
+"""The dataset's on-disk format, in one place: folder layout, manifest, shards, records.
+
+```
+DIR/manifest.json                      FORMAT, VERSION, config, scenes, motions, splits,
+                                       pairs {scene: {motion: target ids | null}},
+                                       usable_pairs, fitted_pairs, bad_inputs, complete
+DIR/scenes/<scene_id>.npz              normalised scenes
+DIR/motions/<motion_id>.npz            the source clips
+DIR/prepared/<motion_id>.npz           each clip posed for alignment (derived)
+DIR/shards/<scene_id>/<motion_id>.npz  the pair's K samples (``write_shard``)
+```
+
+``synth`` writes through this module and ``open_dataset`` reads through it; a manifest of
+another format or version is refused with one line.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from humanise.errors import UserError
+from humanise.io_utils import atomic_path
+
+FORMAT = "humanise.dataset"
+VERSION = 2  # 2: per-scene pairs (fitted clips), targets hit per shard
+
+
+@dataclasses.dataclass(frozen=True)
+class Sample:
+    """One aligned, annotated sample's metadata (its arrays live in the shard)."""
+
+    sample_id: str
+    scene_id: str
+    action: str
+    text: str
+    target_object_id: int
+    target_label: str
+    anchor_object_ids: tuple[int, ...]
+    relation: str | None
+    template: str
+    anchor_frame: int
+    source_motion_id: str
+    num_frames: int
+
+    def as_dict(self) -> dict[str, Any]:
+        out = dataclasses.asdict(self)
+        out["anchor_object_ids"] = list(self.anchor_object_ids)
+        return out
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> Sample:
+        return cls(**{**values, "anchor_object_ids": tuple(values["anchor_object_ids"])})
+
+
+def manifest_path(root: Path) -> Path:
+    return Path(root) / "manifest.json"
+
+
+def scene_path(root: Path, scene_id: str) -> Path:
+    return Path(root) / "scenes" / f"{scene_id}.npz"
+
+
+def motion_path(root: Path, motion_id: str) -> Path:
+    return Path(root) / "motions" / f"{motion_id}.npz"
+
+
+def prepared_path(root: Path, motion_id: str) -> Path:
+    return Path(root) / "prepared" / f"{motion_id}.npz"
+
+
+def shard_path(root: Path, scene_id: str, motion_id: str) -> Path:
+    return Path(root) / "shards" / scene_id / f"{motion_id}.npz"
+
+
+def pairs(manifest: dict[str, Any]) -> list[tuple[str, str]]:
+    """Every (scene, motion) pair of the dataset, in manifest order."""
+    return [(s, m) for s in manifest["scenes"] for m in manifest["pairs"][s]]
+
+
+def read_manifest(root: Path) -> dict[str, Any]:
+    path = manifest_path(root)
+    if not path.is_file():
+        raise UserError("not a humanise dataset: no manifest.json", root)
+    try:
+        manifest = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise UserError(f"unreadable manifest ({err})", path) from None
+    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
+        raise UserError("not a humanise dataset manifest", path)
+    if manifest.get("version") != VERSION:
+        raise UserError(f"dataset format version {manifest.get('version')!r}; this humanise "
+                        f"reads version {VERSION}: synthesise it again", path)
+    for key in ("scenes", "motions", "splits", "pairs"):
+        if key not in manifest:
+            raise UserError(f"manifest has no {key!r}", path)
+    return manifest
+
+
+def write_shard(path: Path, samples: list[tuple[Any, Sample]], stats: dict) -> None:
+    """Write a pair's samples (placements with ``.motion`` in the scene frame and
+    ``.T_scene_motion``) and its stats, atomically."""
+    arrays: dict[str, np.ndarray] = {
+        "records_json": np.array(json.dumps([s.as_dict() for _, s in samples], sort_keys=True)),
+        "stats_json": np.array(json.dumps(stats, sort_keys=True)),
+    }
+    if samples:
+        motions = [p.motion for p, _ in samples]
+        arrays.update({
+            "trans": np.stack([m.trans for m in motions]).astype(np.float32),
+            "global_orient": np.stack([m.global_orient for m in motions]).astype(np.float32),
+            "body_pose": np.stack([m.body_pose for m in motions]).astype(np.float32),
+            "betas": np.stack([m.betas for m in motions]).astype(np.float32),
+            "T_scene_motion": np.stack([p.T_scene_motion for p, _ in samples]),
+            "fps": np.array(float(motions[0].fps)),
+            "body_backend": np.array(motions[0].body_backend),
+        })
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        np.savez_compressed(f, **arrays)  # type: ignore[arg-type]
+
+
+def _read_json(path: Path, key: str) -> Any:
+    import zipfile
+
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return json.loads(str(data[key]))
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as err:
+        raise UserError(f"broken shard ({type(err).__name__}: {err}); run the same synth "
+                        "command again to rewrite it", path) from None
+
+
+def read_stats(path: Path) -> dict:
+    return _read_json(path, "stats_json")
+
+
+def read_records(path: Path) -> list[Sample]:
+    return [Sample.from_dict(r) for r in _read_json(path, "records_json")]

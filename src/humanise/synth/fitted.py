@@ -1,0 +1,171 @@
+"""Procedural clips fitted to the objects they are aligned to (``--motions procedural:N``).
+
+A procedural clip is parametric, so instead of drawing a seat height and hoping some seat
+in some room matches it within the 5 cm contact tolerance, every usable target of every
+action gets clips made for it: sit and stand up on its seat height, lie down on its lying
+surface's height, walk with an approach that fits the free floor in front of it. The
+fitted values are binned (``HEIGHT_BIN``) so clips are shared between rooms: a clip is
+``<action>_<bin>_<variant>`` (``sit_h046_03``: seat 0.46 m, style variant 3 of ``POOL``),
+its style (speed, lean, arm swing, body shape, ...) drawn from (seed, action, bin, variant).
+
+Per scene and action, ``N`` clips (``2 N`` for lie down, whose targets only some rooms
+have: ``ACTION_WEIGHT``) are spread over the usable targets in a random order, and every
+usable target gets at least one. Two targets of a
+room that share a bin get different variants, so each (scene, clip) pair aims at its own
+targets.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import zlib
+from collections import defaultdict
+
+import numpy as np
+
+from humanise.motion.types import ACTIONS
+from humanise.scene.surfaces import support_height
+from humanise.scene.types import Scene, SceneObject
+from humanise.synth.targets import usable
+
+HEIGHT_BIN = 0.02  # metres: fitted heights are this close (contact allows 5 cm)
+POOL = 16  # style variants per bin
+# the heights the procedural generators can make (MOTION_FACTS: chairs to stools, beds)
+SEAT_RANGE = (0.34, 0.70)
+SURFACE_RANGE = (0.30, 0.80)
+# lie-down targets (beds, sofas) are in two of the five procedural room types: rooms that
+# have them get this many times N lie-down clips, so no action falls far behind the others
+ACTION_WEIGHT = {"lie_down": 2}
+WALK_STEPS = (4, 5, 6)  # the approach lengths of walks, in steps (fewer for slow walks that
+# would pass the 4 s clip limit)
+
+
+@dataclasses.dataclass(frozen=True)
+class Fit:
+    action: str
+    bin: str  # "h046" (a height in cm) or "s5" (steps)
+
+    def style(self) -> dict[str, float | int]:
+        """The style values the bin fixes (the rest is drawn from the clip's seed)."""
+        value = int(self.bin[1:])
+        if self.action in ("sit", "stand_up"):
+            return {"seat_height_m": value / 100.0}
+        if self.action == "lie_down":
+            return {"surface_height_m": value / 100.0}
+        return {"steps": value}
+
+
+def _height_bin(height: float, low: float, high: float) -> str | None:
+    if not low <= height <= high:
+        return None
+    return f"h{int(round(height / HEIGHT_BIN)) * int(HEIGHT_BIN * 100):03d}"
+
+
+def fit(scene: Scene, target: SceneObject, action: str, free_run: float) -> Fit | None:
+    """The bin of clips fitted to ``target`` for ``action``, or None when no procedural clip
+    can use it (a seat outside the heights the generator makes). ``free_run``: how far one
+    can walk straight towards the target (``free_approach``)."""
+    if action == "walk":
+        # each step covers about 0.6 m; the first and last steps are short
+        steps = max((s for s in WALK_STEPS if 0.6 * (s - 1) <= free_run), default=None)
+        return None if steps is None else Fit(action, f"s{steps}")
+    height = support_height(scene, target)
+    if height is None:
+        return None
+    low, high = SURFACE_RANGE if action == "lie_down" else SEAT_RANGE
+    key = _height_bin(height, low, high)
+    return None if key is None else Fit(action, key)
+
+
+def free_approach(scene: Scene, target: SceneObject, cell: float = 0.1,
+                  directions: int = 24) -> float:
+    """The longest straight walk that ends beside ``target`` over open floor: from 0.3 m
+    outside its footprint, rays go out in ``directions`` directions over a ``cell`` grid of
+    the room until they leave the floor or meet an obstacle (any point from 5 cm to 1.8 m
+    high that is not the target)."""
+    points, ids = scene.points, scene.instance_ids
+    labels = {o.id: o.label for o in scene.objects}
+    floor = np.array([labels.get(int(i)) == "floor" for i in np.unique(ids)])
+    floor_ids = np.unique(ids)[floor]
+    on_floor = np.isin(ids, floor_ids)
+    lo = points[:, :2].min(axis=0)
+    shape = np.ceil((points[:, :2].max(axis=0) - lo) / cell).astype(int) + 1
+
+    def grid(mask: np.ndarray) -> np.ndarray:
+        out = np.zeros(shape, dtype=bool)
+        idx = np.floor((points[mask, :2] - lo) / cell).astype(int)
+        out[idx[:, 0], idx[:, 1]] = True
+        return out
+
+    body_high = (points[:, 2] > 0.05) & (points[:, 2] < 1.8)
+    walkable = grid(on_floor) & ~grid(~on_floor & body_high & (ids != target.id))
+    c, s = np.cos(target.yaw), np.sin(target.yaw)
+    half = np.maximum(target.size[:2] / 2.0, 0.02)
+    best = 0.0
+    for angle in np.linspace(0, 2 * np.pi, directions, endpoint=False):
+        local = np.array([np.cos(angle), np.sin(angle)])
+        edge = local / np.max(np.abs(local) / half)  # where the ray leaves the footprint
+        start_local = edge + 0.3 * local
+        start = np.array([[c, -s], [s, c]]) @ start_local + target.center[:2]
+        way = np.array([[c, -s], [s, c]]) @ local
+        run = 0.0
+        while run < 4.0:
+            idx = np.floor((start + way * run - lo) / cell).astype(int)
+            if (idx < 0).any() or (idx >= shape).any() or not walkable[idx[0], idx[1]]:
+                break
+            run += cell / 2
+        best = max(best, run)
+    return best
+
+
+def clip_seed(seed: int, fitted: Fit, variant: int) -> int:
+    """The style seed of a fitted clip: (seed, action, bin, variant), never worker order."""
+    key = zlib.crc32(f"{fitted.action}:{fitted.bin}".encode())
+    return int(np.random.SeedSequence([int(seed), key, int(variant)]).generate_state(1)[0])
+
+
+@dataclasses.dataclass(frozen=True)
+class PlannedClip:
+    motion_id: str
+    origin: str  # "fitted:<action>:<bin>:<variant>:<style seed>"
+    targets: tuple[int, ...]
+
+
+@dataclasses.dataclass(frozen=True)
+class ScenePlan:
+    clips: list[PlannedClip]
+    usable: dict[str, int]  # usable (target, action) pairs per action
+    fitted: dict[str, int]  # ... of them with a fitted clip
+
+
+def plan_scene(scene: Scene, seed: int, per_action: int,
+               actions: tuple[str, ...] = ACTIONS) -> ScenePlan:
+    """The fitted clips of one scene and the targets each aims at (see the module doc)."""
+    rng = np.random.default_rng([int(seed), zlib.crc32(scene.scene_id.encode())])
+    clips: dict[str, tuple[str, list[int]]] = {}
+    counts: dict[str, dict[str, int]] = {"usable": {}, "fitted": {}}
+    runs: dict[int, float] = {}
+    for action in actions:
+        fits = []
+        targets = [obj for obj in scene.objects if usable(obj, action)]
+        for obj in targets:
+            if action == "walk" and obj.id not in runs:
+                runs[obj.id] = free_approach(scene, obj)
+            f = fit(scene, obj, action, runs.get(obj.id, 0.0))
+            if f is not None:
+                fits.append((obj, f))
+        counts["usable"][action], counts["fitted"][action] = len(targets), len(fits)
+        if not fits:
+            continue
+        order = rng.permutation(len(fits))
+        taken: defaultdict[str, set[int]] = defaultdict(set)
+        for j in range(max(per_action * ACTION_WEIGHT.get(action, 1), len(fits))):
+            obj, f = fits[int(order[j % len(fits)])]
+            free = [k for k in range(POOL) if k not in taken[f.bin]]
+            variant = int(free[rng.integers(len(free))]) if free else int(rng.integers(POOL))
+            taken[f.bin].add(variant)
+            motion_id = f"{action}_{f.bin}_{variant:02d}"
+            origin = f"fitted:{action}:{f.bin}:{variant}:{clip_seed(seed, f, variant)}"
+            clips.setdefault(motion_id, (origin, []))[1].append(int(obj.id))
+    planned = [PlannedClip(m, origin, tuple(ids)) for m, (origin, ids) in clips.items()]
+    return ScenePlan(planned, counts["usable"], counts["fitted"])
