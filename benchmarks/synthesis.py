@@ -7,7 +7,8 @@
 - speed-up of the coarse-to-fine search over the exhaustive vectorised check on the same
   candidates, with the same accepted set (target >= 20x).
 
-Run: ``python benchmarks/synthesis.py [--scenes 16] [--motions 32]``.
+Run: ``python benchmarks/synthesis.py [--scenes 16] [--motions 4]``; the training-size
+dataset: ``python benchmarks/synthesis.py --training-size 600 --motions 2``.
 """
 
 from __future__ import annotations
@@ -22,11 +23,11 @@ from pathlib import Path
 import numpy as np
 
 from humanise.data import open_dataset
+from humanise.data.format import prepared_path, read_stats
 from humanise.motion import load_motion
 from humanise.scene import load_scene
 from humanise.synth.align import AlignConfig, evaluate, prepare_scene
 from humanise.synth.pipeline import SynthConfig, synthesize
-from humanise.synth.shard import read_stats
 from humanise.synth.targets import usable
 
 
@@ -47,7 +48,6 @@ def pruning(out: Path, per_action: int = 3) -> dict:
     """Pruned vs exhaustive on every candidate of a random target, ``per_action`` (scene,
     clip) cases per action, from the dataset's own inputs."""
     from humanise.synth.prepared import load_prepared
-    from humanise.synth.shard import prepared_path
 
     config = AlignConfig()
     dataset = open_dataset(out)
@@ -93,17 +93,74 @@ def pruning(out: Path, per_action: int = 3) -> dict:
     return result
 
 
+def dataset_yield(out: Path) -> dict:
+    """Per action: the share of usable (target, action) pairs with a sample, and the share
+    of the dataset."""
+    from collections import Counter
+
+    from humanise.data.format import pairs
+    from humanise.data.report import _yield
+
+    dataset = open_dataset(out)
+    hit: Counter[str] = Counter()
+    for scene_id, motion_id in pairs(dataset.manifest):
+        stats = read_stats(out / "shards" / scene_id / f"{motion_id}.npz")
+        hit.update({f"{scene_id}/{t}/{stats['action']}" for t in stats["targets_hit"]})
+    counts = Counter(r["action"] for r in dataset.metadata())
+    return {"usable_pairs_with_a_sample": {a: round(v["share"] or 0.0, 3)
+                                           for a, v in _yield(dataset.manifest, hit).items()},
+            "share_of_dataset": {a: round(n / max(len(dataset), 1), 3)
+                                 for a, n in counts.items()}}
+
+
+def training_size(scenes: int, per_action: int, workers: int) -> dict:
+    """The time for a training-size dataset (HUMANISE: about 20k sequences, 600+ scenes)."""
+    from collections import Counter
+
+    from humanise.scene import ROOM_TYPES
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "big"
+        start = time.perf_counter()
+        synthesize(SynthConfig(scenes=f"procedural:{scenes}", motions=f"procedural:{per_action}"),
+                   out, workers=workers, progress=True)
+        seconds = time.perf_counter() - start
+        dataset = open_dataset(out)
+        meta = dataset.metadata()
+        rooms: Counter[str] = Counter()
+        furniture = []
+        for scene_id in dataset.manifest["scenes"]:
+            scene = dataset.scene(scene_id)
+            rooms[ROOM_TYPES[int(scene_id[4:]) % len(ROOM_TYPES)]] += 1
+            furniture.append(sum(o.label not in ("wall", "floor", "door", "window")
+                                 for o in scene.objects))
+        return {"scenes": scenes, "per_action": per_action, "workers": workers,
+                "seconds": round(seconds, 1), "samples": len(meta),
+                "samples_per_min": round(60 * len(meta) / seconds, 1),
+                "room_types": dict(rooms),
+                "furniture_per_room": {"min": min(furniture), "max": max(furniture),
+                                       "mean": round(float(np.mean(furniture)), 2)},
+                "relations": dict(Counter(str(m["relation"]) for m in meta)),
+                **dataset_yield(out)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--scenes", type=int, default=16)
-    parser.add_argument("--motions", type=int, default=32)
+    parser.add_argument("--motions", type=int, default=4,
+                        help="N of procedural:N (fitted clips per action and scene)")
+    parser.add_argument("--training-size", type=int, metavar="SCENES",
+                        help="only time one run of SCENES rooms with 2 workers")
     args = parser.parse_args()
+    if args.training_size:
+        print(json.dumps(training_size(args.training_size, args.motions, 2), indent=2))
+        return
     config = SynthConfig(scenes=f"procedural:{args.scenes}",
                          motions=f"procedural:{args.motions}")
     with tempfile.TemporaryDirectory() as tmp:
         tmp_path = Path(tmp)
         # one-time process costs (the body model, kernels) out of the timed runs
-        synthesize(SynthConfig(scenes="procedural:1", motions="procedural:4"),
+        synthesize(SynthConfig(scenes="procedural:1", motions="procedural:1"),
                    tmp_path / "warm", progress=False)
         full_1 = run(config, tmp_path / "one", 1, None)
         stats = shard_stats(tmp_path / "one")
@@ -125,6 +182,7 @@ def main() -> None:
             "whole_command_s": {"1_worker": round(full_1, 2), "2_workers": round(full_2, 2),
                                 "speedup": round(full_1 / full_2, 2)},
             "pruned_vs_exhaustive": pruning(tmp_path / "one"),
+            **dataset_yield(tmp_path / "one"),
         }
     print(json.dumps(result, indent=2))
 
