@@ -64,7 +64,7 @@ def _height_bin(height: float, low: float, high: float) -> str | None:
 def fit(scene: Scene, target: SceneObject, action: str, free_run: float) -> Fit | None:
     """The bin of clips fitted to ``target`` for ``action``, or None when no procedural clip
     can use it (a seat outside the heights the generator makes). ``free_run``: how far one
-    can walk straight towards the target (``free_approach``)."""
+    can walk straight towards the target (``OpenFloor.free_approach``)."""
     if action == "walk":
         # each step covers about 0.6 m; the first and last steps are short
         steps = max((s for s in WALK_STEPS if 0.6 * (s - 1) <= free_run), default=None)
@@ -77,45 +77,65 @@ def fit(scene: Scene, target: SceneObject, action: str, free_run: float) -> Fit 
     return None if key is None else Fit(action, key)
 
 
-def free_approach(scene: Scene, target: SceneObject, cell: float = 0.1,
-                  directions: int = 24) -> float:
-    """The longest straight walk that ends beside ``target`` over open floor: from 0.3 m
-    outside its footprint, rays go out in ``directions`` directions over a ``cell`` grid of
-    the room until they leave the floor or meet an obstacle (any point from 5 cm to 1.8 m
-    high that is not the target)."""
-    points, ids = scene.points, scene.instance_ids
-    labels = {o.id: o.label for o in scene.objects}
-    floor = np.array([labels.get(int(i)) == "floor" for i in np.unique(ids)])
-    floor_ids = np.unique(ids)[floor]
-    on_floor = np.isin(ids, floor_ids)
-    lo = points[:, :2].min(axis=0)
-    shape = np.ceil((points[:, :2].max(axis=0) - lo) / cell).astype(int) + 1
+@dataclasses.dataclass
+class OpenFloor:
+    """A room's floor on a ``cell`` grid: where the floor is, and how many points of
+    something a person would walk into (5 cm to 1.8 m high) each cell holds."""
 
-    def grid(mask: np.ndarray) -> np.ndarray:
-        out = np.zeros(shape, dtype=bool)
-        idx = np.floor((points[mask, :2] - lo) / cell).astype(int)
-        out[idx[:, 0], idx[:, 1]] = True
-        return out
+    origin: np.ndarray
+    cell: float
+    floor: np.ndarray  # [X, Y] bool
+    obstacles: np.ndarray  # [X, Y] point counts
 
-    body_high = (points[:, 2] > 0.05) & (points[:, 2] < 1.8)
-    walkable = grid(on_floor) & ~grid(~on_floor & body_high & (ids != target.id))
-    c, s = np.cos(target.yaw), np.sin(target.yaw)
-    half = np.maximum(target.size[:2] / 2.0, 0.02)
-    best = 0.0
-    for angle in np.linspace(0, 2 * np.pi, directions, endpoint=False):
-        local = np.array([np.cos(angle), np.sin(angle)])
-        edge = local / np.max(np.abs(local) / half)  # where the ray leaves the footprint
-        start_local = edge + 0.3 * local
-        start = np.array([[c, -s], [s, c]]) @ start_local + target.center[:2]
-        way = np.array([[c, -s], [s, c]]) @ local
-        run = 0.0
-        while run < 4.0:
-            idx = np.floor((start + way * run - lo) / cell).astype(int)
-            if (idx < 0).any() or (idx >= shape).any() or not walkable[idx[0], idx[1]]:
-                break
-            run += cell / 2
-        best = max(best, run)
-    return best
+    @classmethod
+    def of(cls, scene: Scene, cell: float = 0.1) -> OpenFloor:
+        floor_ids = [o.id for o in scene.objects if o.label == "floor"]
+        on_floor = np.isin(scene.instance_ids, floor_ids)
+        origin = scene.points[:, :2].min(axis=0)
+        shape = tuple(np.ceil((scene.points[:, :2].max(axis=0) - origin) / cell).astype(int) + 1)
+        floor = np.zeros(shape, dtype=bool)
+        idx = cls._cells(scene.points[on_floor], origin, cell)
+        floor[idx[:, 0], idx[:, 1]] = True
+        return cls(origin, cell, floor, cls._counts(scene, ~on_floor, origin, cell, shape))
+
+    @staticmethod
+    def _cells(points: np.ndarray, origin: np.ndarray, cell: float) -> np.ndarray:
+        return np.floor((points[:, :2] - origin) / cell).astype(int)
+
+    @classmethod
+    def _counts(cls, scene: Scene, mask: np.ndarray, origin: np.ndarray, cell: float,
+                shape: tuple[int, ...]) -> np.ndarray:
+        z = scene.points[:, 2]
+        idx = cls._cells(scene.points[mask & (z > 0.05) & (z < 1.8)], origin, cell)
+        counts = np.zeros(shape, dtype=np.int64)
+        np.add.at(counts, (idx[:, 0], idx[:, 1]), 1)
+        return counts
+
+    def free_approach(self, scene: Scene, target: SceneObject, directions: int = 24,
+                      reach: float = 4.0) -> float:
+        """The longest straight walk that ends beside ``target`` over open floor: from
+        0.3 m outside its footprint, rays go out in ``directions`` directions until they
+        leave the floor or meet an obstacle that is not the target."""
+        own = self._counts(scene, scene.instance_ids == target.id, self.origin, self.cell,
+                           self.floor.shape)
+        walkable = self.floor & (self.obstacles - own == 0)
+        c, s = np.cos(target.yaw), np.sin(target.yaw)
+        rot = np.array([[c, -s], [s, c]])
+        half = np.maximum(target.size[:2] / 2.0, 0.02)
+        angles = np.linspace(0, 2 * np.pi, directions, endpoint=False)
+        local = np.stack([np.cos(angles), np.sin(angles)], axis=-1)  # [D, 2]
+        edge = local / np.max(np.abs(local) / half, axis=-1, keepdims=True)
+        start = (edge + 0.3 * local) @ rot.T + target.center[:2]
+        way = local @ rot.T
+        runs = np.arange(0.0, reach, self.cell / 2)  # [R]
+        where = start[:, None] + way[:, None] * runs[None, :, None]  # [D, R, 2]
+        idx = np.floor((where - self.origin) / self.cell).astype(int)
+        inside = ((idx >= 0) & (idx < np.array(walkable.shape))).all(axis=-1)
+        ok = np.zeros(inside.shape, dtype=bool)
+        ok[inside] = walkable[idx[inside][:, 0], idx[inside][:, 1]]
+        blocked = ~ok
+        first = np.where(blocked.any(axis=1), blocked.argmax(axis=1), len(runs))
+        return float(runs[np.maximum(first - 1, 0)].max() if first.max() > 0 else 0.0)
 
 
 def clip_seed(seed: int, fitted: Fit, variant: int) -> int:
@@ -145,12 +165,13 @@ def plan_scene(scene: Scene, seed: int, per_action: int,
     clips: dict[str, tuple[str, list[int]]] = {}
     counts: dict[str, dict[str, int]] = {"usable": {}, "fitted": {}}
     runs: dict[int, float] = {}
+    open_floor = OpenFloor.of(scene) if "walk" in actions else None
     for action in actions:
         fits = []
         targets = [obj for obj in scene.objects if usable(obj, action)]
         for obj in targets:
-            if action == "walk" and obj.id not in runs:
-                runs[obj.id] = free_approach(scene, obj)
+            if open_floor is not None and action == "walk" and obj.id not in runs:
+                runs[obj.id] = open_floor.free_approach(scene, obj)
             f = fit(scene, obj, action, runs.get(obj.id, 0.0))
             if f is not None:
                 fits.append((obj, f))

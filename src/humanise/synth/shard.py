@@ -49,7 +49,8 @@ class _Recent:
 
 
 _SCENES = _Recent(2)  # (scene, prepared scene, relations)
-_MOTIONS = _Recent(128)  # prepared motions (each holds its motion)
+_MOTIONS = _Recent(4096)  # prepared motions (each holds its motion; a few hundred kB):
+# fitted clips are shared by many rooms, and loading one costs more than aligning it
 
 
 def pair_rng(seed: int, scene_id: str, motion_id: str) -> np.random.Generator:
