@@ -45,6 +45,7 @@ from humanise.motion.types import Motion
 from humanise.scene.normalise import FLOOR, floor_points
 from humanise.scene.surfaces import resting_on, support_height
 from humanise.scene.types import Scene, SceneObject
+from humanise.synth.actions import spec
 from humanise.synth.body_volume import CollisionRule
 from humanise.synth.prepared import PreparedMotion
 from humanise.synth.sweep import place
@@ -196,63 +197,11 @@ def _place(points: np.ndarray, transforms: np.ndarray) -> np.ndarray:
     return place(points, transforms[:, :3, :3], transforms[:, :3, 3])
 
 
-def _footprint_distance(obj: SceneObject, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distance from points to the object's footprint rectangle (0 inside) and the
-    nearest footprint point."""
-    c, s = np.cos(obj.yaw), np.sin(obj.yaw)
-    local = (xy - obj.center[:2]) @ np.array([[c, -s], [s, c]])
-    half = obj.size[:2] / 2.0
-    nearest_local = np.clip(local, -half, half)
-    nearest = nearest_local @ np.array([[c, s], [-s, c]]) + obj.center[:2]
-    return np.linalg.norm(local - nearest_local, axis=-1), nearest
-
-
-def _angle_diff(a: np.ndarray, b: np.ndarray | float) -> np.ndarray:
-    return np.abs(np.angle(np.exp(1j * (np.asarray(a) - b))))
-
-
 def candidates(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
                config: AlignConfig) -> Candidates:
-    """Positions x yaws for the anchor pelvis, by action (see the module doc)."""
-    facing = np.radians(config.facing_deg)
-    if pm.action == "walk":
-        # the anchor pelvis on rings around the footprint, facing the nearest point of it
-        c, s = np.cos(target.yaw), np.sin(target.yaw)
-        half = np.maximum(target.size[:2] / 2.0, 0.02)  # doors and windows are flat
-        rows = []
-        for d in np.linspace(config.ring[0] + 0.05, config.ring[1] - 0.05, 3):
-            angles = np.linspace(0, 2 * np.pi, config.ring_angles, endpoint=False)
-            local = np.stack([np.cos(angles), np.sin(angles)], -1)
-            # push rays out of the rectangle by d along their direction
-            scale = 1.0 / np.max(np.abs(local) / half, axis=-1)
-            rows.append(local * (scale + d / np.linalg.norm(local, axis=-1))[:, None])
-        local = np.concatenate(rows)
-        xy = local @ np.array([[c, s], [-s, c]]) + target.center[:2]
-        _, nearest = _footprint_distance(target, xy)
-        towards = np.arctan2(nearest[:, 1] - xy[:, 1], nearest[:, 0] - xy[:, 0])
-        deltas = np.linspace(-facing, facing, 5) * 0.8
-        headings = (towards[:, None] + deltas[None]).reshape(-1)
-        xy = np.repeat(xy, len(deltas), axis=0)
-    else:
-        c, s = np.cos(target.yaw), np.sin(target.yaw)
-        half = np.maximum(target.size[:2] / 2.0 - 0.05, 0.02)
-        step = config.grid_step * (1.5 if pm.action == "lie_down" else 1.0)
-        gx = np.arange(-half[0], half[0] + 1e-9, step)
-        gy = np.arange(-half[1], half[1] + 1e-9, step)
-        local = np.stack(np.meshgrid(gx - gx.mean(), gy - gy.mean(), indexing="ij"),
-                         -1).reshape(-1, 2)
-        grid = local @ np.array([[c, s], [-s, c]]) + target.center[:2]
-        if pm.action == "lie_down":  # head towards either end of the long axis
-            long_axis = target.yaw + (0.0 if target.size[0] >= target.size[1] else np.pi / 2)
-            yaws = (long_axis + np.array([0.0, np.pi])[:, None]
-                    + np.radians([-12.0, 0.0, 12.0])[None]).reshape(-1)
-        elif target.front is not None:
-            front = np.arctan2(target.front[1], target.front[0])
-            yaws = front + np.linspace(-facing, facing, config.yaws_facing) * 0.9
-        else:
-            yaws = np.linspace(0, 2 * np.pi, config.yaws_free, endpoint=False)
-        headings = np.tile(yaws, len(grid))
-        xy = np.repeat(grid, len(yaws), axis=0)
+    """Positions x yaws for the anchor pelvis (the action's ``placements``), each with
+    the floor height under the clip's planted feet."""
+    xy, headings = spec(pm.action).placements(target, config)
     theta = np.angle(np.exp(1j * (headings - pm.ref_angle)))
     cand = Candidates(theta=theta, xy=xy, z=_placement_floor(pm, ps, theta, xy))
     # a placement with no floor under its feet is no candidate at all
@@ -283,44 +232,10 @@ class Timing:
     evaluated: int = 0
 
 
-def _seat_under(ps: PreparedScene, target: SceneObject, xy: np.ndarray,
-                radius: float = 0.08) -> tuple[float, np.ndarray]:
-    """The target's seat (or lying surface) height and per query whether that surface
-    lies under ``xy`` (at least 3 of its points within ``radius``)."""
-    surface = ps.surface(target)
-    if surface is None:
-        return float("nan"), np.zeros(len(xy), dtype=bool)
-    height, tree2d = surface
-    return height, tree2d.query_ball_point(xy, radius, return_length=True) >= 3
-
-
 def check_contact(pm: PreparedMotion, ps: PreparedScene, target: SceneObject,
                   cand: Candidates, config: AlignConfig) -> tuple[np.ndarray, np.ndarray]:
-    """(contact ok, facing ok) per candidate, at the anchor frame."""
-    count = len(cand)
-    heading = pm.ref_angle + cand.theta
-    facing_ok = np.ones(count, dtype=bool)
-    if pm.action == "walk":
-        dist, nearest = _footprint_distance(target, cand.xy)
-        towards = np.arctan2(nearest[:, 1] - cand.xy[:, 1], nearest[:, 0] - cand.xy[:, 0])
-        facing_ok = _angle_diff(heading, towards) <= np.radians(config.facing_deg)
-        return (dist >= config.ring[0]) & (dist <= config.ring[1]), facing_ok
-    if target.front is not None and pm.action != "lie_down":
-        front = np.arctan2(target.front[1], target.front[0])
-        facing_ok = _angle_diff(heading, front) <= np.radians(config.facing_deg)
-    transforms = cand.transforms(pm)
-    patch = _place(pm.anchor_vertices[pm.patch], transforms)  # [C, P, 3]
-    centre = patch[..., :2].mean(axis=1)
-    low = patch[..., 2].min(axis=1)
-    surface, under = _seat_under(ps, target, centre)
-    contact = under & (np.abs(low - surface) <= config.seat_contact)
-    if pm.action == "lie_down" and contact.any():  # the whole body, where the back rests
-        idx = np.flatnonzero(contact)
-        body = _place(pm.anchor_vertices, transforms[idx])
-        dist, _ = _footprint_distance(target, body[..., :2].reshape(-1, 2))
-        inside = (dist.reshape(len(idx), -1) <= 0.05).mean(axis=1)
-        contact[idx] = inside >= config.inside_share
-    return contact, facing_ok
+    """(contact ok, facing ok) per candidate, at the anchor frame (the action's test)."""
+    return spec(pm.action).contact(pm, ps, target, cand, config)
 
 
 def check_support(pm: PreparedMotion, ps: PreparedScene, cand: Candidates,

@@ -32,9 +32,6 @@ SPACING = 0.04  # metres between axis samples
 # the bone between them): the head above the neck, the hands beyond the forearms
 EXTENSIONS = (("head", "neck", 0.8), ("left_wrist", "left_elbow", 0.55),
               ("right_wrist", "right_elbow", 0.55))
-# the bones that rest on a seat or lean on a backrest (exempt from the target's points)
-SEATED_BONES = frozenset({"spine1", "spine2", "spine3", "left_hip", "right_hip", "left_knee",
-                          "right_knee", "neck", "left_collar", "right_collar"})
 
 
 @dataclasses.dataclass(frozen=True)

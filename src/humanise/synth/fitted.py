@@ -3,8 +3,9 @@
 A procedural clip is parametric, so instead of drawing a seat height and hoping some seat
 in some room matches it within the 5 cm contact tolerance, every usable target of every
 action gets clips made for it: sit and stand up on its seat height, lie down on its lying
-surface's height, walk with an approach that fits the free floor in front of it. The
-fitted values are binned (``HEIGHT_BIN``) so clips are shared between rooms: a clip is
+surface's height, walk with an approach that fits the free floor in front of it (each
+action's spec says how: ``humanise.synth.actions``). The fitted values are binned, so clips
+are shared between rooms: a clip is
 ``<action>_<bin>_<variant>`` (``sit_h046_03``: seat 0.46 m, style variant 3 of ``POOL``),
 its style (speed, lean, arm swing, body shape, ...) drawn from (seed, action, bin, variant).
 
@@ -23,58 +24,31 @@ from collections import defaultdict
 
 import numpy as np
 
-from humanise.motion.types import ACTIONS
-from humanise.scene.surfaces import support_height
 from humanise.scene.types import Scene, SceneObject
-from humanise.synth.targets import usable
+from humanise.synth.actions import REGISTRY, spec
 
-HEIGHT_BIN = 0.02  # metres: fitted heights are this close (contact allows 5 cm)
 POOL = 16  # style variants per bin
-# the heights the procedural generators can make (MOTION_FACTS: chairs to stools, beds)
-SEAT_RANGE = (0.34, 0.70)
-SURFACE_RANGE = (0.30, 0.80)
 # lie-down targets (beds, sofas) are in two of the five procedural room types: rooms that
 # have them get this many times N lie-down clips, so no action falls far behind the others
 ACTION_WEIGHT = {"lie_down": 2}
-WALK_STEPS = (4, 5, 6)  # the approach lengths of walks, in steps (fewer for slow walks that
-# would pass the 4 s clip limit)
 
 
 @dataclasses.dataclass(frozen=True)
 class Fit:
     action: str
-    bin: str  # "h046" (a height in cm) or "s5" (steps)
+    bin: str  # "h046" (a height in cm) or "s5" (steps): the action spec's ``fit``
 
     def style(self) -> dict[str, float | int]:
         """The style values the bin fixes (the rest is drawn from the clip's seed)."""
-        value = int(self.bin[1:])
-        if self.action in ("sit", "stand_up"):
-            return {"seat_height_m": value / 100.0}
-        if self.action == "lie_down":
-            return {"surface_height_m": value / 100.0}
-        return {"steps": value}
-
-
-def _height_bin(height: float, low: float, high: float) -> str | None:
-    if not low <= height <= high:
-        return None
-    return f"h{int(round(height / HEIGHT_BIN)) * int(HEIGHT_BIN * 100):03d}"
+        return spec(self.action).style(self.bin)
 
 
 def fit(scene: Scene, target: SceneObject, action: str, free_run: float) -> Fit | None:
     """The bin of clips fitted to ``target`` for ``action``, or None when no procedural clip
     can use it (a seat outside the heights the generator makes). ``free_run``: how far one
     can walk straight towards the target (``OpenFloor.free_approach``)."""
-    if action == "walk":
-        # each step covers about 0.6 m; the first and last steps are short
-        steps = max((s for s in WALK_STEPS if 0.6 * (s - 1) <= free_run), default=None)
-        return None if steps is None else Fit(action, f"s{steps}")
-    height = support_height(scene, target)
-    if height is None:
-        return None
-    low, high = SURFACE_RANGE if action == "lie_down" else SEAT_RANGE
-    key = _height_bin(height, low, high)
-    return None if key is None else Fit(action, key)
+    bin_ = spec(action).fit(scene, target, free_run)
+    return None if bin_ is None else Fit(action, bin_)
 
 
 @dataclasses.dataclass
@@ -159,8 +133,9 @@ class ScenePlan:
 
 
 def plan_scene(scene: Scene, seed: int, per_action: int,
-               actions: tuple[str, ...] = ACTIONS) -> ScenePlan:
+               actions: tuple[str, ...] | None = None) -> ScenePlan:
     """The fitted clips of one scene and the targets each aims at (see the module doc)."""
+    actions = tuple(REGISTRY) if actions is None else actions
     rng = np.random.default_rng([int(seed), zlib.crc32(scene.scene_id.encode())])
     clips: dict[str, tuple[str, list[int]]] = {}
     counts: dict[str, dict[str, int]] = {"usable": {}, "fitted": {}}
@@ -168,7 +143,7 @@ def plan_scene(scene: Scene, seed: int, per_action: int,
     open_floor = OpenFloor.of(scene) if "walk" in actions else None
     for action in actions:
         fits = []
-        targets = [obj for obj in scene.objects if usable(obj, action)]
+        targets = [obj for obj in scene.objects if spec(action).usable(obj)]
         for obj in targets:
             if open_floor is not None and action == "walk" and obj.id not in runs:
                 runs[obj.id] = open_floor.free_approach(scene, obj)

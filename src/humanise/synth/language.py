@@ -21,6 +21,7 @@ import numpy as np
 
 from humanise.errors import UserError
 from humanise.scene.types import Scene
+from humanise.synth.actions import REGISTRY
 from humanise.synth.relations import (
     FAMILIES,
     NEAR_MAX,
@@ -29,14 +30,9 @@ from humanise.synth.relations import (
     relation_candidates,
 )
 
-ACTIONS = ("walk", "sit", "stand_up", "lie_down")
+ACTIONS = tuple(REGISTRY)
 # the first phrase of each action is its canonical one (``swap_verb`` without an rng)
-ACTION_PHRASES: dict[str, tuple[str, ...]] = {
-    "walk": ("walk to", "go to", "walk over to", "approach", "head over to"),
-    "sit": ("sit on", "sit down on", "take a seat on", "have a seat on"),
-    "stand_up": ("stand up from", "get up from", "rise from"),
-    "lie_down": ("lie down on", "lie on", "stretch out on"),
-}
+ACTION_PHRASES: dict[str, tuple[str, ...]] = {name: s.verbs for name, s in REGISTRY.items()}
 SHORT_FORM_PROBABILITY = 0.5  # a target whose label is unique: the short form this often
 FAMILY_ORDER = ("horizontal", "vertical", "between", "allocentric", "support")
 

@@ -19,9 +19,9 @@ from scipy.spatial.transform import Rotation
 from humanise.errors import UserError
 from humanise.io_utils import atomic_path
 from humanise.motion.types import Motion
+from humanise.synth.actions import spec
 from humanise.synth.body_volume import CollisionRule
 from humanise.synth.sweep import SweepTree
-from humanise.synth.targets import contact_kind
 
 if TYPE_CHECKING:
     from humanise.body.types import BodyModel
@@ -67,18 +67,17 @@ def prepare_motion(motion: Motion, model: BodyModel, action: str | None = None,
     under the collision ``rule`` (the sweep's bounds depend on it)."""
     from humanise.body.regions import regions
     from humanise.motion.measures import CONTACT_HEIGHT, pose, rest_pelvis
-    from humanise.synth.body_volume import SEATED_BONES
-
     action = action or motion.action or "walk"
     posed = pose(motion, model, "proxy")
     vertices = posed.vertices.astype(np.float32)
-    anchor = motion.anchor_frame if action == motion.action else (
-        0 if action == "stand_up" else motion.num_frames - 1)
+    rules = spec(action)
+    anchor = (motion.anchor_frame if action == motion.action
+              else rules.anchor_frame(motion.num_frames))
     reg = regions(model, "proxy")
     pelvis = posed.joints[:, 0]
     heading = _heading(motion.global_orient[anchor].astype(np.float64), pelvis[anchor],
                        posed.joints[anchor, 12])
-    kind = contact_kind(action)
+    kind = rules.contact_kind
     at_anchor = vertices[anchor]
     if kind == "none":
         patch = np.zeros(0, dtype=np.int64)
@@ -95,9 +94,8 @@ def prepare_motion(motion: Motion, model: BodyModel, action: str | None = None,
     if len(first) > MAX_PROBES:  # a spread subset is as good a probe of the floor
         first = first[np.linspace(0, len(first) - 1, MAX_PROBES).astype(int)]
     capsules = _capsules(model)
-    exempt = (np.zeros(len(capsules.radius), dtype=bool) if kind == "none"
-              else capsules.exempt(SEATED_BONES) if kind == "seat"
-              else np.ones(len(capsules.radius), dtype=bool))
+    exempt = (np.ones(len(capsules.radius), dtype=bool) if rules.touching is None
+              else capsules.exempt(rules.touching))
     axes = capsules.samples(posed.joints).astype(np.float32)
     rule = rule or CollisionRule()
     core = rule.core(capsules.radius)

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 from tqdm import tqdm
 
 from humanise.errors import UserError
-from humanise.motion.types import ACTIONS
+from humanise.synth.actions import REGISTRY
 
 if TYPE_CHECKING:
     from humanise.body.types import BodyModel
@@ -115,8 +115,8 @@ def prepare_motion_file(item: Item, out: Path, model: BodyModel, rule: Collision
         motion = procedural(action, int(seed), model=model, **Fit(action, bin_).style())
     else:
         motion = load(item.origin, model)
-    if motion.action not in ACTIONS:
-        raise UserError(f"motion action {motion.action!r} is not one of {', '.join(ACTIONS)} "
+    if motion.action not in REGISTRY:
+        raise UserError(f"motion action {motion.action!r} is not one of {', '.join(REGISTRY)} "
                         "(label it when importing: humanise motion import --action)",
                         item.origin)
     if motion.duration < 1.0 - 1e-6:
