@@ -114,11 +114,15 @@ def test_a_worker_redoes_a_pair_from_numpy_files_alone(reference, tmp_path):
     shard = next(p for p in sorted((copy / "shards").rglob("*.npz"))
                  if "sit" in p.name or "lie" in p.name)  # a pair with exempt body parts
     shard.unlink()
-    config = json.loads((copy / "manifest.json").read_text())["config"]
+    manifest = json.loads((copy / "manifest.json").read_text())
+    config = manifest["config"]
+    targets = manifest["pairs"][shard.parent.name][shard.stem]
     code = ("import json, sys; from pathlib import Path; "
             "from humanise.synth.shard import run_pair; "
+            "from humanise.synth.pipeline import SynthConfig; "
             f"run_pair(Path({str(copy)!r}), {shard.parent.name!r}, {shard.stem!r}, "
-            f"json.loads({json.dumps(config)!r})); "
+            f"SynthConfig.from_dict(json.loads({json.dumps(config)!r})), "
+            f"{targets!r}); "
             "print(sorted(m for m in ('torch', 'anny', 'warp') if m in sys.modules))")
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=300)

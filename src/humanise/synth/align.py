@@ -37,6 +37,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections import Counter
+from typing import Any
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -53,17 +54,25 @@ from humanise.synth.sweep import place
 SURFACE_BAND = 0.03  # metres: a seat's points lie this close to its level
 
 
+def option(default: float, help: str, low: float, high: float) -> Any:
+    """A config field that ``humanise synth`` offers as an option (``--name-with-dashes``,
+    this help, values in ``[low, high]``): the default lives here only."""
+    return dataclasses.field(default=default, metadata={"help": help, "range": (low, high)})
+
+
 @dataclasses.dataclass(frozen=True)
 class AlignConfig:
     """Thresholds (metres, degrees) and search settings; see docs/synthesis.md."""
 
-    collision_depth: float = 0.05
-    limb_depth_share: float = 0.3
-    seat_contact: float = 0.05
-    facing_deg: float = 30.0
-    support: float = 0.05
+    collision_depth: float = option(0.05, "deepest a scene point may sink into a thick body "
+                                    "part, m", 0.0, 0.5)
+    limb_depth_share: float = option(0.3, "deepest a scene point may sink into any body "
+                                     "part, as a share of its radius", 0.0, 1.0)
+    seat_contact: float = option(0.05, "buttocks-to-seat tolerance, m", 0.0, 0.5)
+    facing_deg: float = option(30.0, "facing tolerance, degrees", 0.0, 180.0)
+    support: float = option(0.05, "planted-foot-to-floor tolerance, m", 0.0, 0.5)
     ring: tuple[float, float] = (0.1, 0.5)
-    inside_share: float = 0.9
+    inside_share: float = option(0.9, "share of a lying body over the surface", 0.0, 1.0)
     grid_step: float = 0.08
     ring_angles: int = 24
     yaws_free: int = 12

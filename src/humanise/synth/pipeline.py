@@ -45,9 +45,17 @@ class SynthConfig:
     align: AlignConfig = dataclasses.field(default_factory=AlignConfig)
 
     def as_dict(self) -> dict[str, Any]:
+        """The JSON form the manifest keeps."""
         out = dataclasses.asdict(self)
         out["backend"] = out.pop("body_backend")
-        return out
+        return json.loads(json.dumps(out))  # tuples as lists, as read back
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> SynthConfig:
+        values = dict(values)
+        align: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v
+                                 for k, v in values.pop("align").items()}
+        return cls(body_backend=values.pop("backend"), align=AlignConfig(**align), **values)
 
 
 def split_scenes(scene_ids: list[str], seed: int) -> dict[str, str]:
@@ -76,7 +84,7 @@ def tasks(jobs: list[tuple[str, str]], workers: int, smallest: int
     return groups
 
 
-def run_pairs(out: Path, scene_id: str, motion_ids: list[str], config: dict,
+def run_pairs(out: Path, scene_id: str, motion_ids: list[str], config: SynthConfig,
               targets: dict[str, list[int] | None]) -> list[dict]:
     return [run_pair(out, scene_id, m, config, targets[m]) for m in motion_ids]
 
@@ -107,7 +115,7 @@ def synthesize(config: SynthConfig, out: Path, *, workers: int = 1, backend: str
         raise UserError("--per-pair needs at least 1 sample per pair")
     out = Path(out)
     manifest_path = out / "manifest.json"
-    config_dict = json.loads(json.dumps(config.as_dict()))  # as the manifest stores it
+    config_dict = config.as_dict()
     if manifest_path.exists():
         previous = json.loads(manifest_path.read_text())
         if previous.get("config") != config_dict:
@@ -160,7 +168,7 @@ def _synthesize(config: SynthConfig, config_dict: dict, out: Path, run: Any, mod
             reasons.update(stats["reasons"])
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc="synth", unit="pair",
                disable=not progress)
-    handles = [run.submit(run_pairs, out, s, ms, config_dict,
+    handles = [run.submit(run_pairs, out, s, ms, config,
                           {m: inputs.pairs[s][m] for m in ms})
                for s, ms in tasks(todo, run.workers, run.min_pairs_per_task)]
     for stats in (stats for batch in run.completed(handles) for stats in batch):

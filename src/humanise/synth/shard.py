@@ -17,7 +17,7 @@ import zlib
 from collections import Counter, OrderedDict
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -26,6 +26,9 @@ from humanise.errors import UserError
 from humanise.synth.align import AlignConfig, candidates, choose, evaluate, prepare_scene
 from humanise.synth.prepared import load_prepared
 from humanise.synth.targets import usable
+
+if TYPE_CHECKING:
+    from humanise.synth.pipeline import SynthConfig
 
 CHUNK = 48  # candidates evaluated at a time; the search stops once K are accepted
 
@@ -77,7 +80,7 @@ def _prepared(out: Path, motion_id: str, align: AlignConfig) -> Any:
     return load_prepared(prepared_path(out, motion_id), motion, align.rule)
 
 
-def run_pair(out: Path, scene_id: str, motion_id: str, config: dict[str, Any],
+def run_pair(out: Path, scene_id: str, motion_id: str, config: SynthConfig,
              target_ids: list[int] | None = None) -> dict:
     """Synthesise one pair and write its shard; returns its stats. ``target_ids``: the
     targets a fitted clip was made for (``per_pair`` samples for each), else any usable
@@ -94,14 +97,14 @@ def run_pair(out: Path, scene_id: str, motion_id: str, config: dict[str, Any],
 
     crash_once(scene_id, motion_id)
     start = time.perf_counter()
-    align = align_config(config["align"])
+    align = config.align
     scene_file = out / "scenes" / f"{scene_id}.npz"
     scene, prepared_scene, relations = _SCENES.get(_key(scene_file), lambda: _scene(scene_file))
     prepared = _MOTIONS.get(_key(prepared_path(out, motion_id)),
                             lambda: _prepared(out, motion_id, align))
     motion = prepared.motion
-    rng = pair_rng(config["seed"], scene_id, motion_id)
-    per_pair = int(config["per_pair"])
+    rng = pair_rng(config.seed, scene_id, motion_id)
+    per_pair = config.per_pair
     reasons: Counter[str] = Counter()
     evaluated = 0
     tree_s = 0.0
@@ -147,10 +150,3 @@ def run_pair(out: Path, scene_id: str, motion_id: str, config: dict[str, Any],
              "tree_seconds": round(tree_s, 4)}
     write_shard(path, samples, stats)
     return stats
-
-
-def align_config(values: dict[str, Any]) -> AlignConfig:
-    """An AlignConfig from its JSON form (lists back to tuples)."""
-    fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v
-                              for k, v in values.items()}
-    return AlignConfig(**fields)
