@@ -134,6 +134,31 @@ def _read_json(path: Path, key: str) -> Any:
                         "command again to rewrite it", path) from None
 
 
+def checksum(path: Path) -> str:
+    """The CRC-32 of a file's bytes, as the manifest's ``checksums`` keep it for shards."""
+    import zlib
+
+    crc = 0
+    with open(path, "rb") as f:
+        while chunk := f.read(1 << 20):
+            crc = zlib.crc32(chunk, crc)
+    return f"{crc:08x}"
+
+
+def shard_ok(path: Path, expected: str | None = None) -> bool:
+    """Whether a shard is whole: its checksum is the recorded one (when there is one) and
+    every member of the archive reads back with its own CRC."""
+    import zipfile
+
+    try:
+        if expected is not None and checksum(path) != expected:
+            return False
+        with zipfile.ZipFile(path) as archive:
+            return archive.testzip() is None
+    except (OSError, zipfile.BadZipFile, EOFError, ValueError):
+        return False
+
+
 def read_stats(path: Path) -> dict:
     return _read_json(path, "stats_json")
 

@@ -4,6 +4,8 @@
 
 - a folder: a ScanNet v2 scan (``<id>_vh_clean_2.ply``, ``<id>.aggregation.json``,
   ``<id>_vh_clean_2.0.010000.segs.json``);
+- ``<id>_vh_clean_2.ply``: the same ScanNet scan, named by its mesh (its annotation files
+  beside it);
 - ``.glb`` / ``.gltf``: a scene with one node per object, named by category;
 - ``.npz``: the project's own format (``humanise.scene.io``);
 
@@ -20,6 +22,8 @@ from humanise.scene.labels import NYU40_IDS, NYU40_NAMES, LabelMap
 from humanise.scene.normalise import downsample, floor_height, normalise
 from humanise.scene.procedural import ROOM_TYPES, procedural
 from humanise.scene.types import Scene, SceneObject
+
+SCANNET_MESH = "_vh_clean_2.ply"
 
 
 def load(path: str | Path, label_map: LabelMap | None = None) -> Scene:
@@ -38,7 +42,16 @@ def load(path: str | Path, label_map: LabelMap | None = None) -> Scene:
         return load_gltf(path, label_map=label_map)
     if suffix == ".npz":
         return load_scene(path)
-    raise UserError("unknown scene format (expected a ScanNet folder, .glb, .gltf or .npz)", path)
+    if suffix == ".ply":
+        from humanise.scene.scannet import load_scannet
+
+        if not path.name.endswith(SCANNET_MESH):
+            raise UserError(f"a .ply scene is a ScanNet mesh <id>{SCANNET_MESH} with its "
+                            "<id>.aggregation.json and segments file beside it", path)
+        return load_scannet(path.parent, label_map=label_map,
+                            scene_id=path.name[:-len(SCANNET_MESH)])
+    raise UserError("unknown scene format (expected a ScanNet folder or <id>_vh_clean_2.ply, "
+                    ".glb, .gltf or .npz)", path)
 
 
 __all__ = [

@@ -54,7 +54,8 @@ class LocalProcesses:
         from concurrent.futures import ProcessPoolExecutor
 
         self.workers = workers
-        self.pool = ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"))
+        self.pool = ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"),
+                                        initializer=_exit_with, initargs=(os.getpid(),))
         for _ in range(workers):  # start them now, while the main process works
             self.pool.submit(_warm_up)
 
@@ -75,6 +76,38 @@ class LocalProcesses:
         self.pool.shutdown(cancel_futures=True)
 
 
+def _exit_with(parent: int, every: float = 1.0) -> None:
+    """Worker start-up: a thread that ends the worker once ``parent`` is gone (a main
+    process killed with SIGKILL cannot tell its workers), so no orphan keeps computing."""
+    import threading
+    import time
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(every)
+        os._exit(3)
+
+    threading.Thread(target=watch, daemon=True, name="parent-watch").start()
+
+
+def reachable(address: str, timeout: float = 5.0) -> None:
+    """A one-line error, in seconds, for a Ray address nothing answers at (``ray.init``
+    itself would wait for ever); ``auto`` and ``ray://`` client addresses are left to Ray."""
+    import socket
+
+    if address == "auto":
+        return
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise UserError(f"--ray-address {address!r}: expected HOST:PORT (or auto)")
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout):
+            pass
+    except OSError as err:
+        raise UserError(f"--ray-address {address}: no Ray cluster answers there "
+                        f"({err.strerror or err}); start one with `ray start --head`") from None
+
+
 def _warm_up() -> None:
     import humanise.synth.shard  # noqa: F401  (the modules every task needs)
 
@@ -93,6 +126,7 @@ class Ray:
         self.started = not ray.is_initialized()
         if self.started:
             if address:
+                reachable(address)
                 ray.init(address=address, include_dashboard=False, log_to_driver=False)
             else:
                 env = {"OMP_NUM_THREADS": "1", **ray_environment()}

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from humanise.data.format import FORMAT, VERSION, read_stats, shard_path
+from humanise.data.format import FORMAT, VERSION, checksum, read_stats, shard_ok, shard_path
 from humanise.errors import UserError
 from humanise.io_utils import write_text_atomic
 from humanise.synth.align import AlignConfig
@@ -116,9 +116,15 @@ def synthesize(config: SynthConfig, out: Path, *, workers: int = 1, backend: str
     out = Path(out)
     manifest_path = out / "manifest.json"
     config_dict = config.as_dict()
+    previous: dict = {}
     if manifest_path.exists():
-        previous = json.loads(manifest_path.read_text())
-        if previous.get("config") != config_dict:
+        try:
+            previous = json.loads(manifest_path.read_text())
+        except (json.JSONDecodeError, UnicodeDecodeError):
+            previous = {}  # a broken manifest is rewritten from the inputs
+        if not isinstance(previous, dict):
+            previous = {}
+        if previous and previous.get("config") != config_dict:
             raise UserError("the folder holds a dataset made with another config; use a "
                             "new --out or the same options to resume", manifest_path)
     import torch
@@ -132,14 +138,15 @@ def synthesize(config: SynthConfig, out: Path, *, workers: int = 1, backend: str
     run = executor(backend, workers, ray_address)
     try:
         return _synthesize(config, config_dict, out, run, body.load(config.body_backend),
-                           progress, on_result)
+                           progress, on_result, previous.get("checksums") or {})
     finally:
         run.close()
         torch.set_num_threads(threads)
 
 
 def _synthesize(config: SynthConfig, config_dict: dict, out: Path, run: Any, model: Any,
-                progress: bool, on_result: Callable[[dict], None] | None) -> dict:
+                progress: bool, on_result: Callable[[dict], None] | None,
+                checksums: dict[str, str]) -> dict:
     per_action = fitted_per_action(config.motions)
     inputs = prepare_inputs(scene_items(config.scenes), motion_items(config.motions), out,
                             model, config.points_per_m2, config.align.rule, run,
@@ -158,6 +165,11 @@ def _synthesize(config: SynthConfig, config_dict: dict, out: Path, run: Any, mod
     write_text_atomic(manifest_path, json.dumps(manifest, indent=1))
 
     jobs = [(s, m) for s in scenes for m in inputs.pairs[s]]
+    for job in jobs:  # a shard cut short or damaged since it was written is made again
+        path = shard_path(out, *job)
+        if path.exists() and not shard_ok(path, checksums.get("/".join(job))):
+            log.warning("%s: broken shard, writing it again", path)
+            path.unlink()
     todo = [job for job in jobs if not shard_path(out, *job).exists()]
     accepted: Counter[str] = Counter()
     reasons: Counter[str] = Counter()
@@ -182,6 +194,7 @@ def _synthesize(config: SynthConfig, config_dict: dict, out: Path, run: Any, mod
     bar.close()
     manifest["complete"] = True
     manifest["accepted"] = dict(accepted)
+    manifest["checksums"] = {f"{s}/{m}": checksum(shard_path(out, s, m)) for s, m in jobs}
     write_text_atomic(manifest_path, json.dumps(manifest, indent=1))
     return {"pairs": len(jobs), "accepted": dict(accepted), "reasons": dict(reasons),
             "bad_inputs": len(bad)}

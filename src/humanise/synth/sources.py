@@ -13,6 +13,7 @@ and the clips it names are made here as the plans arrive.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import re
 from collections import Counter
 from pathlib import Path
@@ -21,11 +22,14 @@ from typing import TYPE_CHECKING, Any
 from tqdm import tqdm
 
 from humanise.errors import UserError
+from humanise.scene import SCANNET_MESH
 from humanise.synth.actions import REGISTRY
 
 if TYPE_CHECKING:
     from humanise.body.types import BodyModel
     from humanise.synth.body_volume import CollisionRule
+
+log = logging.getLogger(__name__)
 
 SCENE_SUFFIXES = (".npz", ".glb", ".gltf", ".ply")
 MOTION_SUFFIXES = (".npz", ".bvh")
@@ -38,13 +42,30 @@ class Item:
     origin: str  # a path, "procedural:<seed>:<room type>" or "fitted:<action>:<bin>:..."
 
 
+def _item_id(path: Path) -> str:
+    stem = path.name[:-len(SCANNET_MESH)] if path.name.endswith(SCANNET_MESH) else path.stem
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", stem)
+
+
 def _folder_items(folder: Path, suffixes: tuple[str, ...], what: str) -> list[Item]:
+    """The folder's inputs, ids from their names; names that map to one id (``a b.npz``,
+    ``a_b.npz``) get ``-2``, ``-3``, ... in name order, and the log says so."""
     if not folder.is_dir():
         raise UserError(f"{what} source is neither a folder nor procedural:N", folder)
-    items = []
+    items: list[Item] = []
+    taken: set[str] = set()
     for path in sorted(folder.iterdir()):
         if path.suffix.lower() in suffixes or (what == "scene" and path.is_dir()):
-            items.append(Item(re.sub(r"[^A-Za-z0-9_.-]", "_", path.stem), str(path)))
+            base = item_id = _item_id(path)
+            copy = 1
+            while item_id in taken:
+                copy += 1
+                item_id = f"{base}-{copy}"
+            if item_id != base:
+                log.warning("%s: its id %r is taken by another %s; it is %r", path, base, what,
+                            item_id)
+            taken.add(item_id)
+            items.append(Item(item_id, str(path)))
     if not items:
         raise UserError(f"no {what} files ({', '.join(suffixes)}) in the folder", folder)
     return items
@@ -129,7 +150,13 @@ def prepare_motion_file(item: Item, out: Path, model: BodyModel, rule: Collision
 
 
 def _bad(kind: str, item: Item, err: Exception) -> dict:
-    return {"kind": kind, "id": item.id, "origin": item.origin, "reason": str(err)}
+    """A bad input's manifest entry. Readers raise ``UserError`` for what they recognise
+    as malformed; anything else a file makes them do is recorded with its type, so one
+    strange file does not sink a long run."""
+    reason = str(err) if isinstance(err, UserError) else f"{type(err).__name__}: {err}"
+    if not isinstance(err, UserError):
+        log.debug("%s %s failed", kind, item.origin, exc_info=err)
+    return {"kind": kind, "id": item.id, "origin": item.origin, "reason": reason}
 
 
 def scene_input(item: Item, out: Path, points_per_m2: float,
@@ -145,7 +172,7 @@ def scene_input(item: Item, out: Path, points_per_m2: float,
         from humanise.synth.fitted import plan_scene
 
         plan = plan_scene(load_scene(path), *fitted)
-    except (UserError, ValueError, OSError) as err:
+    except Exception as err:  # noqa: BLE001 (see _bad)
         return {"id": item.id, "bad": _bad("scene", item, err)}
     return {"id": item.id, "plan": {"clips": [dataclasses.asdict(c) for c in plan.clips],
                                     "usable": plan.usable, "fitted": plan.fitted}}
@@ -177,7 +204,7 @@ def prepare_inputs(scenes: list[Item], motions: list[Item], out: Path, model: Bo
     def make(item: Item) -> bool:
         try:
             prepare_motion_file(item, out, model, rule)
-        except (UserError, ValueError, OSError) as err:
+        except Exception as err:  # noqa: BLE001 (see _bad)
             bad.append(_bad("motion", item, err))
             return False
         good_motions.append(item.id)
