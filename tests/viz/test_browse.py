@@ -35,7 +35,8 @@ def make_record(sample_id, split, action, scene, motion, scene_id="room0"):
         "target_object_id": target.id, "target_label": target.label,
         "anchor_object_ids": [anchor.id], "relation": "near", "T_scene_motion": np.eye(4),
         "anchor_frame": motion.anchor_frame, "source_motion_id": f"proc_{action}",
-        "motion": motion,
+        "template": "<action> the <target> near the <anchor>",
+        "num_frames": motion.num_frames, "motion": motion,
     }
 
 

@@ -22,7 +22,8 @@ MIN_PAIRS_PER_TASK = 4  # pairs of one scene per task, at least (see pipeline.ta
 
 
 def ray_environment() -> dict[str, str]:
-    """Keeps Ray on loopback and quiet (see STACK.md)."""
+    """Keeps Ray on loopback and quiet: without RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0 Ray
+    probes a public address to find its own IP, and it reports usage unless told not to."""
     return {"RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "RAY_USAGE_STATS_ENABLED": "0",
             "RAY_DEDUP_LOGS": "0"}
 

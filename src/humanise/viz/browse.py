@@ -11,17 +11,12 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any, Protocol, runtime_checkable
 
+from humanise.data.format import RECORD_KEYS
 from humanise.scene.types import Scene
 
-ALL = "all"  # the filter value that keeps every action or split
+__all__ = ["ALL", "RECORD_KEYS", "DatasetBrowser", "DatasetLike"]
 
-RECORD_KEYS: tuple[str, ...] = (
-    "sample_id", "split", "scene_id", "action", "text", "target_object_id", "target_label",
-    "anchor_object_ids", "relation", "T_scene_motion", "anchor_frame", "source_motion_id",
-    "motion",
-)
-"""Keys of a dataset record: ``motion`` is a ``humanise.motion.Motion`` in the scene's frame,
-``target_object_id`` and ``anchor_object_ids`` are object ids of the scene ``scene_id``."""
+ALL = "all"  # the filter value that keeps every action or split
 
 
 @runtime_checkable
