@@ -7,6 +7,8 @@ input; programming errors stay ordinary exceptions.
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from pathlib import Path
 
 
@@ -16,5 +18,18 @@ class UserError(Exception):
     exit_code = 2
 
     def __init__(self, message: str, path: str | Path | None = None) -> None:
+        self.message = message
         self.path = None if path is None else Path(path)
         super().__init__(f"{path}: {message}" if path is not None else message)
+
+
+@contextlib.contextmanager
+def about(path: str | Path) -> Iterator[None]:
+    """Name ``path`` in the ``UserError``s raised inside that name no file (checks on a
+    scene or motion already read, e.g. "no floor", report the file it came from)."""
+    try:
+        yield
+    except UserError as error:
+        if error.path is not None:
+            raise
+        raise UserError(error.message, path) from None

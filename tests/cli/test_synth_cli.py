@@ -39,7 +39,7 @@ def test_bad_sources_are_one_line(tmp_path):
         (("synth", "--scenes", str(tmp_path / "none"), "--motions", "procedural:4", "--out",
           str(tmp_path / "x")), "neither a folder nor procedural:N"),
         (("synth", "--scenes", "procedural:1", "--motions", "procedural:4", "--per-pair", "0",
-          "--out", str(tmp_path / "y")), "at least 1"),
+          "--out", str(tmp_path / "y")), "from 1 to 1000"),
         (("data", "report", str(tmp_path)), "no manifest.json"),
     ]:
         result = run(*args)

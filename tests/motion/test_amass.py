@@ -88,5 +88,5 @@ def test_bad_files_are_one_clear_line(tmp_path):
     data = dict(np.load(shapes))
     data["pose_body"] = data["pose_body"][:-1]
     np.savez(shapes, **data)
-    with pytest.raises(UserError, match="shapes disagree"):
+    with pytest.raises(UserError, match="pose_body.* has shape \\[120, 63\\]"):
         read_amass(shapes)

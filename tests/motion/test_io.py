@@ -55,7 +55,7 @@ def test_missing_keys_and_bad_values_are_clear_errors(tmp_path, rng):
     with pytest.raises(UserError, match="non-finite"):
         load_motion(save_motion(motion, tmp_path / "nan.npz"))
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
-    with pytest.raises(UserError, match="junk.npz: not a readable .npz"):
+    with pytest.raises(UserError, match="junk.npz: cannot read motion file: not an .npz archive"):
         load_motion(tmp_path / "junk.npz")
     with pytest.raises(UserError, match="no such file"):
         load_motion(tmp_path / "absent.npz")

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
+
+from humanise.cli.options import existing_dir
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -17,7 +18,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "category, split; clip and sentence lengths; reject reasons; quality: "
                     "collision distance, penetration rate, foot skating, floor contact, "
                     "distance to the target at the anchor frame). See docs/synthesis.md.")
-    report.add_argument("path", type=Path, help="dataset folder")
+    report.add_argument("path", type=existing_dir, help="dataset folder")
     report.add_argument("--json", action="store_true", help="print the report as JSON")
     report.add_argument("--backend", default="anny", help="body backend (default anny)")
     report.set_defaults(handler=run_report)

@@ -4,11 +4,26 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import re
 from collections import Counter
 from pathlib import Path
 from typing import Any
 
+from humanise.cli.options import (
+    check_output_dir,
+    check_output_file,
+    finite_float,
+    int_range,
+    nonempty_path,
+    nonneg_int,
+    output_dir,
+    output_file,
+    seed,
+)
+
 ACTIONS = ("walk", "sit", "stand_up", "lie_down")
+MAX_LIBRARY = 100_000  # clips per action
 
 
 def _style_value(text: str) -> tuple[str, Any]:
@@ -16,9 +31,12 @@ def _style_value(text: str) -> tuple[str, Any]:
         raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
     name, value = text.split("=", 1)
     try:
-        return name, float(value)
+        number = float(value)
     except ValueError:
         return name, value
+    if not math.isfinite(number):
+        raise argparse.ArgumentTypeError(f"{name}: expected a finite number, got {value!r}")
+    return name, number
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -36,15 +54,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "action (seeds 0..N-1) into the folder --out; files already there are "
                     "kept, so an interrupted run resumes.")
     make.add_argument("--action", choices=ACTIONS, help="action (required without --library)")
-    make.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    make.add_argument("--library", type=int, metavar="N",
+    make.add_argument("--seed", type=seed, default=0, help="random seed (default 0)")
+    make.add_argument("--library", type=int_range(1, MAX_LIBRARY), metavar="N",
                       help="write N clips per action into the folder --out")
     make.add_argument("--style", type=_style_value, action="append", default=[],
                       metavar="NAME=VALUE",
                       help="fix a style value, e.g. seat_height_m=0.45 or head_side=left "
                            "(names: see a clip's source.style in `motion info --json`)")
     make.add_argument("--backend", default="anny", help="body backend (default anny)")
-    make.add_argument("--out", type=Path, required=True, help="output .npz (or folder)")
+    make.add_argument("--out", type=nonempty_path, required=True, help="output .npz (or folder)")
     make.set_defaults(handler=run_make)
 
     imp = commands.add_parser(
@@ -55,10 +73,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "z = 0 and lock the planted feet.")
     imp.add_argument("path", type=Path, help=".bvh or AMASS .npz")
     imp.add_argument("--action", help="action label to store (walk, sit, stand_up, ...)")
-    imp.add_argument("--scale", type=float,
-                     help="BVH units to metres (default: match the body model's leg length)")
+    imp.add_argument("--scale", type=finite_float(0.0, 1000.0, low_open=True),
+                     help="BVH units to metres, in (0, 1000] (default: match the body "
+                          "model's leg length)")
     imp.add_argument("--backend", default="anny", help="body backend (default anny)")
-    imp.add_argument("--out", type=Path, required=True, help="output .npz")
+    imp.add_argument("--out", type=output_file(".npz"), required=True, help="output .npz")
     imp.set_defaults(handler=run_import)
 
     babel = commands.add_parser(
@@ -71,7 +90,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     babel.add_argument("--amass", type=Path, required=True, help="AMASS root folder")
     babel.add_argument("--action", choices=ACTIONS, nargs="+", default=list(ACTIONS))
     babel.add_argument("--backend", default="anny", help="body backend (default anny)")
-    babel.add_argument("--out", type=Path, required=True, help="output folder")
+    babel.add_argument("--out", type=output_dir, required=True, help="output folder")
     babel.set_defaults(handler=run_babel)
 
     info = commands.add_parser(
@@ -81,7 +100,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "skating (worst stance: horizontal path of the foot's floor-contact "
                     "vertices), lowest foot point, largest pelvis step between frames.")
     info.add_argument("path", type=Path, help="motion .npz (or .bvh / AMASS .npz)")
-    info.add_argument("--sample-index", type=int, default=0,
+    info.add_argument("--sample-index", type=nonneg_int, default=0,
                       help="sample of a file holding several (default 0)")
     info.add_argument("--json", action="store_true", help="print JSON")
     info.set_defaults(handler=run_info)
@@ -96,41 +115,54 @@ def _model(backend: str):
 def run_make(args: argparse.Namespace) -> int:
     from humanise.errors import UserError
     from humanise.motion import save_motion
-    from humanise.motion.procedural import procedural
 
-    model = _model(args.backend)
-    style = dict(args.style)
     if args.library is None:
         if args.action is None:
             raise UserError("motion make needs --action (or --library N)")
-        try:
-            motion = procedural(args.action, args.seed, model=model, **style)
-        except ValueError as err:
-            raise UserError(str(err)) from None
+        check_output_file(args.out, (".npz",))
+        motion = _procedural(args.action, args.seed, _model(args.backend), dict(args.style))
         save_motion(motion, args.out)
         print(f"wrote {args.out}: {args.action}, {motion.num_frames} frames")
         return 0
     from tqdm import tqdm
 
-    if args.library < 1:
-        raise UserError("--library needs a positive number of clips")
+    check_output_dir(args.out)
+    model = _model(args.backend)
     actions = [args.action] if args.action else list(ACTIONS)
     jobs = [(a, s) for a in actions for s in range(args.seed, args.seed + args.library)]
     made = 0
-    for action, seed in tqdm(jobs, desc="motion library", unit="clip"):
-        path = args.out / f"{action}_{seed:05d}.npz"
+    for action, clip_seed in tqdm(jobs, desc="motion library", unit="clip"):
+        path = args.out / f"{action}_{clip_seed:05d}.npz"
         if path.exists():
             continue
-        save_motion(procedural(action, seed, model=model, **style), path)
+        save_motion(_procedural(action, clip_seed, model, dict(args.style)), path)
         made += 1
     print(f"wrote {made} clips to {args.out} ({len(jobs) - made} already there)")
     return 0
 
 
+def _procedural(action: str, clip_seed: int, model, style: dict[str, Any]):
+    """A procedural clip; bad style values (a ``ValueError`` of the generator, or a clip
+    that comes out non-finite) are the user's error."""
+    from humanise.errors import UserError
+    from humanise.motion.procedural import procedural
+
+    try:
+        motion = procedural(action, clip_seed, model=model, **style)
+    except ValueError as err:
+        raise UserError(f"--style: {err}") from None
+    if not motion.is_finite():
+        raise UserError(f"--style {style}: the {action} clip comes out with non-finite values")
+    return motion
+
+
 def run_import(args: argparse.Namespace) -> int:
     from humanise.motion import load, save_motion
+    from humanise.motion.types import check_body
 
-    motion = load(args.path, _model(args.backend), action=args.action, scale=args.scale)
+    model = _model(args.backend)
+    motion = load(args.path, model, action=args.action, scale=args.scale)
+    check_body(motion, model, args.path)  # a clip of ours is read as it is
     save_motion(motion, args.out)
     print(f"wrote {args.out}: {motion.num_frames} frames at {motion.fps:g} fps")
     return 0
@@ -144,7 +176,9 @@ def run_babel(args: argparse.Namespace) -> int:
     counts: Counter[str] = Counter()
     for motion in babel_motions(args.labels, args.amass, args.action, _model(args.backend),
                                 skipped):
-        name = f"{motion.action}_{motion.source['babel_sid']}_{motion.source['frames'][0]:05d}"
+        # the sequence id comes from the label file: keep it to one safe file name
+        sid = re.sub(r"[^A-Za-z0-9_-]", "_", str(motion.source["babel_sid"]))
+        name = f"{motion.action}_{sid}_{motion.source['frames'][0]:05d}"
         save_motion(motion, args.out / f"{name}.npz")
         counts[str(motion.action)] += 1
     print(json.dumps({"written": dict(counts), "skipped": dict(skipped)}))
@@ -154,13 +188,16 @@ def run_babel(args: argparse.Namespace) -> int:
 def run_info(args: argparse.Namespace) -> int:
     from humanise.motion import is_humanise_motion, load, load_motion
     from humanise.motion.measures import measure
+    from humanise.motion.types import check_body
 
     path = args.path
     if path.suffix.lower() == ".npz" and path.is_file() and is_humanise_motion(path):
         motion = load_motion(path, args.sample_index)
     else:
         motion = load(path)
-    summary = measure(motion, _model(motion.body_backend))
+    model = _model(motion.body_backend)
+    check_body(motion, model, path)
+    summary = measure(motion, model)
     if args.json:
         print(json.dumps(summary))
         return 0

@@ -8,6 +8,11 @@ import sys
 import time
 from pathlib import Path
 
+from humanise.cli.options import finite_float, int_range, nonneg_int, output_file, scene_spec
+
+MAX_VIDEO_FPS = 240.0
+MAX_STRIP = 1000
+
 log = logging.getLogger("humanise.cli.render")
 
 
@@ -18,25 +23,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "rasteriser (numpy; no GPU or display needed). A video has one frame per "
                     "motion frame; a .png shows the anchor frame (or --frame), or with "
                     "--strip N, N poses spread over the clip in one picture.")
-    parser.add_argument("--scene", required=True, metavar="S",
+    parser.add_argument("--scene", required=True, metavar="S", type=scene_spec,
                         help="ScanNet folder, .glb/.gltf, .npz, or procedural:SEED")
     parser.add_argument("--motion", required=True, type=Path, metavar="M.npz",
                         help="motion file")
-    parser.add_argument("--sample-index", type=int, default=0, metavar="I",
+    parser.add_argument("--sample-index", type=nonneg_int, default=0, metavar="I",
                         help="sample of a K-sample motion file (default 0)")
-    parser.add_argument("--out", required=True, type=Path, metavar="FILE",
+    parser.add_argument("--out", required=True, type=output_file(".mp4", ".gif", ".png"),
+                        metavar="FILE",
                         help="output: .mp4, .gif or .png")
     parser.add_argument("--view", choices=("side", "top"), default="side",
                         help="side: perspective across the motion (default); top: the room "
                              "from above")
-    parser.add_argument("--strip", type=int, metavar="N",
-                        help="N poses of the clip in one .png (later poses more opaque)")
+    parser.add_argument("--strip", type=int_range(1, MAX_STRIP), metavar="N",
+                        help="N poses of the clip in one .png, 1 to 1000 (later poses more "
+                             "opaque)")
     parser.add_argument("--frame", type=int, metavar="T",
                         help="frame of a single .png (default: the anchor frame)")
     parser.add_argument("--attention", type=Path, metavar="W.npy",
                         help="colour the scene points by these per-point weights ([N] floats)")
-    parser.add_argument("--fps", type=float, help="video frame rate (default: the motion's; "
-                                                  "another rate resamples the motion)")
+    parser.add_argument("--fps", type=finite_float(1.0, MAX_VIDEO_FPS),
+                        help="video frame rate, 1 to 240 (default: the motion's; another "
+                             "rate resamples the motion)")
     parser.add_argument("--size", default="640x480", metavar="WxH",
                         help="image size in pixels (default 640x480)")
     parser.add_argument("--mesh", choices=("proxy", "full"), default="proxy",
@@ -50,24 +58,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run_render(args: argparse.Namespace) -> int:
     from humanise import body
-    from humanise.errors import UserError
+    from humanise.io_utils import read_npy
     from humanise.motion import load_motion
+    from humanise.motion.types import check_body
     from humanise.viz.render import RenderOptions, check_output, parse_size, render_to_file
     from humanise.viz.sources import load_scene_spec, load_weights
 
     width, height = parse_size(args.size)
     check_output(args.out, args.strip, width, height)
-    if args.fps is not None and args.fps <= 0:
-        raise UserError(f"--fps must be positive, got {args.fps}")
     motion = load_motion(args.motion, args.sample_index)
     scene = load_scene_spec(args.scene)
     weights = None
     if args.attention is not None:
+        read_npy(args.attention, "attention weights file")  # size and type, before loading
         weights = load_weights(args.attention, scene.num_points)
     options = RenderOptions(width=width, height=height, view=args.view, lod=args.mesh,
                             cut_walls=not args.keep_walls, time_label=not args.no_time_label)
     start = time.perf_counter()
     model = body.load(motion.body_backend)
+    check_body(motion, model, args.motion)
     out = render_to_file(scene, motion, model, args.out, options, fps=args.fps,
                          strip=args.strip, frame=args.frame, weights=weights,
                          progress=sys.stderr.isatty())

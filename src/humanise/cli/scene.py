@@ -6,6 +6,18 @@ import argparse
 import json
 from pathlib import Path
 
+from humanise.cli.options import (
+    check_output_dir,
+    check_output_file,
+    finite_float,
+    nonempty_path,
+    output_file,
+    seed,
+)
+from humanise.errors import about
+
+MAX_POINTS_PER_M2 = 20_000.0  # 0.7 cm spacing; denser samplings run out of memory
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     from humanise.scene.procedural import ROOM_TYPES
@@ -19,12 +31,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Generate a procedural furnished room (the embedded default scene "
                     "source) and save it in the project's .npz scene format. The same seed "
                     "gives the same scene, bit for bit.")
-    make.add_argument("--seed", type=int, required=True, help="random seed")
+    make.add_argument("--seed", type=seed, required=True, help="random seed (0 or more)")
     make.add_argument("--room-type", choices=ROOM_TYPES,
                       help="room type (default: drawn from the seed)")
-    make.add_argument("--points-per-m2", type=float, default=1500.0,
-                      help="surface sampling density (default 1500, about 2.6 cm spacing)")
-    make.add_argument("--out", type=Path, required=True, help="output .npz file")
+    make.add_argument("--points-per-m2", type=finite_float(1.0, MAX_POINTS_PER_M2),
+                      default=1500.0,
+                      help="surface sampling density, 1 to 20000 (default 1500, about 2.6 cm "
+                           "spacing)")
+    make.add_argument("--out", type=output_file(".npz"), required=True,
+                      help="output .npz file")
     make.set_defaults(handler=run_make)
 
     info = commands.add_parser(
@@ -44,7 +59,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "<id>_vh_clean_2.0.010000.segs.json) under --out.")
     export.add_argument("path", type=Path, help="ScanNet folder, .glb/.gltf or .npz")
     export.add_argument("--format", choices=("scannet", "npz"), required=True)
-    export.add_argument("--out", type=Path, required=True,
+    export.add_argument("--out", type=nonempty_path, required=True,
                         help="output folder (scannet) or .npz file")
     export.add_argument("--normalise", action="store_true",
                         help="put the floor at z = 0 before writing")
@@ -84,7 +99,9 @@ def _load(path: Path, label_map_path: Path | None = None):
 
 
 def run_info(args: argparse.Namespace) -> int:
-    summary = scene_summary(_load(args.path, args.label_map))
+    scene = _load(args.path, args.label_map)
+    with about(args.path):  # "no floor" and the like name the file the scene came from
+        summary = scene_summary(scene)
     if args.json:
         print(json.dumps(summary))
         return 0
@@ -99,13 +116,19 @@ def run_info(args: argparse.Namespace) -> int:
 def run_export(args: argparse.Namespace) -> int:
     from humanise.scene import normalise, save_scene
 
+    if args.format == "scannet":
+        check_output_dir(args.out)
+    else:
+        check_output_file(args.out, (".npz",))
     scene = _load(args.path)
-    if args.normalise:
-        scene = normalise(scene)
+    with about(args.path):
+        if args.normalise:
+            scene = normalise(scene)
     if args.format == "scannet":
         from humanise.scene.scannet import export_scannet
 
-        folder = export_scannet(scene, args.out)
+        with about(args.path):  # the scene's id names the folder
+            folder = export_scannet(scene, args.out)
         print(f"wrote {folder}")
     else:
         save_scene(scene, args.out)

@@ -3,11 +3,17 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
+from typing import Any
+
+from humanise.synth.align import AlignConfig
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    from humanise.cli.options import finite_float, int_range
+
     parser = subparsers.add_parser(
         "synth", help="synthesise a dataset: motions aligned with scenes, with sentences",
         description="Align motion clips with scene objects under 3D collision and contact "
@@ -26,35 +32,48 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                              "procedural:N: clips fitted to each scene's targets, N per "
                              "action and scene (2N lie down; every usable target gets one)")
     parser.add_argument("--out", type=Path, required=True, help="dataset folder")
-    parser.add_argument("--seed", type=int, default=0, help="global seed (default 0)")
-    parser.add_argument("--per-pair", type=int, default=1,
-                        help="samples kept per (scene, motion) pair (default 1)")
-    parser.add_argument("--workers", type=int, default=1, help="parallel workers (default 1)")
+    parser.add_argument("--seed", type=int_range(0), default=0, help="global seed (default 0)")
+    parser.add_argument("--per-pair", type=int_range(1, 1000), default=1,
+                        help="samples kept per (scene, motion) pair, or per target of a "
+                             "fitted clip (default 1)")
+    parser.add_argument("--workers", type=int_range(1, 4096), default=1,
+                        help="parallel workers (default 1)")
     parser.add_argument("--backend", choices=("local", "ray"), default="local",
                         help="local processes (default) or a Ray cluster")
     parser.add_argument("--ray-address",
                         help="address of a running Ray cluster (default: start a local one "
                              "on 127.0.0.1 with --workers CPUs)")
-    parser.add_argument("--points-per-m2", type=float, default=1000.0,
+    parser.add_argument("--points-per-m2", type=finite_float(10.0, 100000.0), default=1000.0,
                         help="surface density of procedural scenes (default 1000)")
-    parser.add_argument("--collision-depth", type=float, default=0.05,
-                        help="deepest allowed penetration of a scene point, m (default 0.05)")
-    parser.add_argument("--seat-contact", type=float, default=0.05,
-                        help="buttocks-to-seat tolerance, m (default 0.05)")
-    parser.add_argument("--facing-deg", type=float, default=30.0,
-                        help="facing tolerance, degrees (default 30)")
-    parser.add_argument("--support", type=float, default=0.05,
-                        help="planted-foot-to-floor tolerance, m (default 0.05)")
+    add_config_options(parser, AlignConfig)
     parser.add_argument("--body-backend", default="anny", help="body backend (default anny)")
     parser.set_defaults(handler=run_synth)
 
 
+def add_config_options(parser: argparse.ArgumentParser, config: type) -> None:
+    """``--name-with-dashes`` for every field of the config dataclass that declares help
+    and a range (``synth.align.option``): its default and help live with the field."""
+    from humanise.cli.options import finite_float
+
+    for field in dataclasses.fields(config):
+        if "help" not in field.metadata:
+            continue
+        low, high = field.metadata["range"]
+        parser.add_argument(f"--{field.name.replace('_', '-')}", type=finite_float(low, high),
+                            default=field.default, dest=field.name,
+                            help=f"{field.metadata['help']} (default {field.default:g})")
+
+
+def config_from(args: argparse.Namespace, config: type) -> Any:
+    """The config dataclass with the options ``add_config_options`` added."""
+    return config(**{f.name: getattr(args, f.name) for f in dataclasses.fields(config)
+                     if "help" in f.metadata})
+
+
 def run_synth(args: argparse.Namespace) -> int:
-    from humanise.synth.align import AlignConfig
     from humanise.synth.pipeline import SynthConfig, synthesize
 
-    align = AlignConfig(collision_depth=args.collision_depth, seat_contact=args.seat_contact,
-                        facing_deg=args.facing_deg, support=args.support)
+    align = config_from(args, AlignConfig)
     config = SynthConfig(scenes=args.scenes, motions=args.motions, seed=args.seed,
                          per_pair=args.per_pair, body_backend=args.body_backend,
                          points_per_m2=args.points_per_m2, align=align)

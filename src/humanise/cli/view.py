@@ -7,6 +7,7 @@ import logging
 import threading
 from pathlib import Path
 
+from humanise.cli.options import port, scene_spec
 from humanise.errors import UserError
 
 log = logging.getLogger("humanise.cli.view")
@@ -20,7 +21,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "motions with a timeline and a ghost trail, and a dataset's samples with "
                     "their sentences (next/previous, filters by action and split). Binds to "
                     "127.0.0.1 unless --host says otherwise; Ctrl-C stops it.")
-    parser.add_argument("--scene", metavar="S",
+    parser.add_argument("--scene", metavar="S", type=scene_spec,
                         help="ScanNet folder, .glb/.gltf, .npz, or procedural:SEED")
     parser.add_argument("--motion", type=Path, nargs="+", action="extend", default=[],
                         metavar="M.npz",
@@ -29,8 +30,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="a dataset folder to browse (its samples bring their scenes)")
     parser.add_argument("--sample", metavar="ID", help="dataset sample id to start at")
     parser.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
-    parser.add_argument("--port", type=int, default=8080,
-                        help="port (default 8080; the next free one if taken)")
+    parser.add_argument("--port", type=port, default=8080,
+                        help="port, 1 to 65535 (default 8080; the next free one if taken)")
     parser.add_argument("--mesh", choices=("full", "proxy"), default="full",
                         help="body mesh: full (default) or the low-resolution proxy")
     parser.set_defaults(handler=run_view)

@@ -14,7 +14,6 @@ when the user's SMPL-X model files are present, and otherwise nominal SMPL-X T-p
 
 from __future__ import annotations
 
-import contextlib
 from pathlib import Path
 from typing import Any
 
@@ -25,12 +24,12 @@ from scipy.spatial.transform import Rotation
 from humanise.body import skeleton
 from humanise.body.types import BodyModel
 from humanise.errors import UserError
+from humanise.io_utils import Fields, read_npz
 from humanise.motion.footlock import lock_feet
 from humanise.motion.grounding import ground_on_floor
-from humanise.motion.io import open_npz
 from humanise.motion.resample import resample
 from humanise.motion.retarget import global_from_local, retarget
-from humanise.motion.types import DEFAULT_FPS, Motion
+from humanise.motion.types import DEFAULT_FPS, MAX_POSE_VALUE, Motion, check_fps
 
 C = np.array(skeleton.Y_UP_TO_Z_UP)
 
@@ -48,50 +47,46 @@ NOMINAL_PELVIS = {"smplx": np.array([0.0031, -0.3514, 0.0120]),
                   "smplh": np.array([-0.0018, -0.2233, 0.0282])}
 
 
-def _read(path: Path) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    with open_npz(path) as data:
-        for key in ("trans", "root_orient", "pose_body", "poses", "betas",
-                    "mocap_frame_rate", "mocap_framerate", "surface_model_type", "gender"):
-            if key in data.files:
-                with contextlib.suppress(ValueError):  # pickled extras are skipped
-                    out[key] = data[key]
-    return out
+_KEYS = ("trans", "root_orient", "pose_body", "poses", "betas", "mocap_frame_rate",
+         "mocap_framerate", "surface_model_type")
 
 
 def read_amass(path: str | Path) -> dict[str, Any]:
     """The fields of an AMASS file that matter here: ``trans [T,3]``, ``root_orient [T,3]``,
-    ``pose_body [T,63]`` (axis-angle), ``betas``, ``fps`` and ``model`` (smplx / smplh)."""
+    ``pose_body [T,63]`` (axis-angle), ``betas``, ``fps`` and ``model`` (smplx / smplh).
+    Pickled extras (marker lists and the like) are skipped; every field used is checked."""
     path = Path(path)
-    data = _read(path)
-    if "trans" not in data:
+    fields = Fields(read_npz(path, "AMASS file", keys=_KEYS, skip_pickled=True), path,
+                    "AMASS")
+    if not fields.has("trans"):
         raise UserError("not an AMASS file: no 'trans' array", path)
-    if "root_orient" in data and "pose_body" in data:
-        root, body, model = data["root_orient"], data["pose_body"][:, :63], "smplx"
-    elif "poses" in data:
-        poses = data["poses"]
-        if poses.ndim != 2 or poses.shape[1] < 66:
-            raise UserError(f"'poses' has shape {poses.shape}, expected [T, >= 66]", path)
-        root, body, model = poses[:, :3], poses[:, 3:66], "smplh"
+    trans = fields.array("trans", ("T", 3), low=-MAX_POSE_VALUE, high=MAX_POSE_VALUE)
+    if fields.has("root_orient") and fields.has("pose_body"):
+        root = fields.array("root_orient", ("T", 3), low=-MAX_POSE_VALUE, high=MAX_POSE_VALUE)
+        body = fields.array("pose_body", ("T", "P"), low=-MAX_POSE_VALUE, high=MAX_POSE_VALUE)
+        model = "smplx"
+    elif fields.has("poses"):
+        poses = fields.array("poses", ("T", "P"), low=-MAX_POSE_VALUE, high=MAX_POSE_VALUE)
+        root, body, model = poses[:, :3], poses[:, 3:], "smplh"
     else:
         raise UserError("not an AMASS file: needs 'root_orient' and 'pose_body', or 'poses'",
                         path)
-    rate = data.get("mocap_frame_rate", data.get("mocap_framerate"))
-    if rate is None:
+    if body.shape[1] < 63:
+        raise UserError(f"the body pose has {body.shape[1]} values per frame, expected at "
+                        "least 63 (21 joints)", path)
+    rate_key = next((k for k in ("mocap_frame_rate", "mocap_framerate") if fields.has(k)), None)
+    if rate_key is None:
         raise UserError("no 'mocap_frame_rate' or 'mocap_framerate'", path)
-    trans = np.asarray(data["trans"], dtype=np.float64)
-    frames = trans.shape[0]
-    if trans.shape != (frames, 3) or root.shape != (frames, 3) or body.shape != (frames, 63):
-        raise UserError(f"array shapes disagree: trans {trans.shape}, root {root.shape}, "
-                        f"body pose {body.shape}", path)
-    arrays = (trans, root, body)
-    if not all(np.isfinite(a).all() for a in arrays) or not np.isfinite(float(rate)):
-        raise UserError("non-finite values", path)
-    betas = np.asarray(data.get("betas", np.zeros(10)), dtype=np.float64).reshape(-1)
-    return {"trans": trans, "root_orient": np.asarray(root, dtype=np.float64),
-            "pose_body": np.asarray(body, dtype=np.float64), "betas": betas,
-            "fps": float(rate), "model": str(data.get("surface_model_type", model))
-            if model == "smplx" else model}
+    fps = check_fps(float(fields.scalar(rate_key)), f"field {rate_key!r}:", path)
+    betas = (fields.array("betas", None, low=-MAX_POSE_VALUE, high=MAX_POSE_VALUE).reshape(-1)
+             if fields.has("betas") else np.zeros(10))
+    surface = fields.arrays.get("surface_model_type")
+    if model == "smplx" and surface is not None and surface.dtype.kind == "U" \
+            and surface.shape == ():
+        model = str(surface)  # e.g. "smplx"; other kinds of the tag are ignored
+    return {"trans": trans.astype(np.float64), "root_orient": root.astype(np.float64),
+            "pose_body": body[:, :63].astype(np.float64), "betas": betas.astype(np.float64),
+            "fps": fps, "model": model}
 
 
 def _smplx_rest(betas: np.ndarray) -> np.ndarray | None:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from collections import Counter
 from collections.abc import Iterable, Iterator
 from pathlib import Path
@@ -60,12 +61,48 @@ def read_babel(path: str | Path) -> dict[str, Any]:
         raise UserError("no such file", path)
     try:
         data = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+    except (OSError, ValueError, RecursionError) as err:  # ValueError: JSON, decoding
         raise UserError(f"not a BABEL label file ({err})", path) from None
-    if not isinstance(data, dict) or not all(isinstance(v, dict) and "feat_p" in v
-                                             for v in data.values()):
+    if not isinstance(data, dict):
         raise UserError("not a BABEL label file: expected {sequence id: {feat_p, ...}}", path)
+    for sid, seq in data.items():
+        problem = _sequence_problem(seq)
+        if problem:
+            raise UserError(f"not a BABEL label file: sequence {sid!r} {problem}", path)
     return data
+
+
+def _sequence_problem(seq: Any) -> str | None:
+    """What is wrong with one sequence entry, or None: the fields ``find_segments`` reads."""
+    if not isinstance(seq, dict) or not isinstance(seq.get("feat_p"), str):
+        return "needs a 'feat_p' path"
+    if "dur" in seq and not _is_time(seq["dur"]):
+        return "has a 'dur' that is not a number of seconds"
+    for key in ("seq_ann", "frame_ann"):
+        annotation = seq.get(key)
+        if annotation is None:
+            continue
+        labels = annotation.get("labels") if isinstance(annotation, dict) else ()
+        if not (labels is None or isinstance(labels, list)):
+            return f"has a {key!r} without a list of 'labels'"
+        for label in labels or []:
+            if not _is_label(label, timed=key == "frame_ann"):
+                return (f"has a {key!r} label without a list of 'act_cat' names"
+                        + (" and numbers 'start_t', 'end_t'" if key == "frame_ann" else ""))
+    return None
+
+
+def _is_label(label: Any, timed: bool) -> bool:
+    if not isinstance(label, dict):
+        return False
+    cats = label.get("act_cat")
+    if not (cats is None or isinstance(cats, list)):
+        return False
+    return not timed or (_is_time(label.get("start_t")) and _is_time(label.get("end_t")))
+
+
+def _is_time(value: Any) -> bool:
+    return type(value) in (int, float) and math.isfinite(value) and value >= 0
 
 
 def find_segments(labels: dict[str, Any], actions: Iterable[str]) -> list[Segment]:

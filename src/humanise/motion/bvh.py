@@ -15,6 +15,7 @@ are part of the world rotations that are transferred.
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 from pathlib import Path
 
@@ -26,11 +27,12 @@ from humanise.body import skeleton
 from humanise.body.skeleton import JOINT_NAMES, joint_index
 from humanise.body.types import BodyModel
 from humanise.errors import UserError
+from humanise.io_utils import check_finite
 from humanise.motion.footlock import lock_feet
 from humanise.motion.grounding import ground_on_floor
 from humanise.motion.resample import resample
 from humanise.motion.retarget import retarget
-from humanise.motion.types import DEFAULT_FPS, Motion
+from humanise.motion.types import DEFAULT_FPS, Motion, check_fps
 
 Y_UP_TO_Z_UP = np.array(skeleton.Y_UP_TO_Z_UP)  # BVH files are y-up
 
@@ -51,6 +53,8 @@ _3DSMAX = {
     "left_elbow": ("leftelbow",), "left_wrist": ("leftwrist",), "head": ("head",),
 }
 _OPTIONAL = ("left_foot", "right_foot")
+MAX_ABS_VALUE = 1e6  # offsets (file units) and angles (degrees); beyond is damage
+MAX_VALUES = 20_000_000  # frames x channels (an hour at 120 fps is about 30 million)
 
 
 @dataclasses.dataclass
@@ -112,6 +116,8 @@ def read_bvh(path: str | Path) -> BvhClip:
                 i += 1
             elif tok == "OFFSET":
                 offsets[-1] = [float(t) for t in tokens[i + 1:i + 4]]
+                if len(offsets[-1]) != 3:
+                    raise UserError("truncated OFFSET line", path)
                 i += 4
             elif tok == "CHANNELS":
                 count = int(tokens[i + 1])
@@ -124,16 +130,17 @@ def read_bvh(path: str | Path) -> BvhClip:
                 raise UserError(f"unexpected token {tok!r} in the HIERARCHY section", path)
     except (IndexError, ValueError):
         raise UserError("truncated or malformed HIERARCHY section", path) from None
+
     if stack or not names:
         raise UserError("unbalanced braces in the HIERARCHY section", path)
+    check_finite(np.array(offsets), "OFFSET values", path, MAX_ABS_VALUE)
 
     lines = motion.strip().splitlines()
-    try:
-        frames = int(lines[0].split(":")[1])
-        frame_time = float(lines[1].split(":")[1])
-    except (IndexError, ValueError):
-        raise UserError("missing 'Frames:' or 'Frame Time:' line", path) from None
+    frames, frame_time = _frame_header(lines, path)
     total = sum(len(c) for c in channels)
+    if frames * total > MAX_VALUES:
+        raise UserError(f"{frames} frames of {total} channels is over the {MAX_VALUES:g} "
+                        "values this reader takes", path)
     rows = [line.split() for line in lines[2:] if line.strip()]
     if len(rows) < frames:
         raise UserError(f"truncated: the header says {frames} frames, the file has "
@@ -146,8 +153,7 @@ def read_bvh(path: str | Path) -> BvhClip:
         values = np.array(rows[:frames], dtype=np.float64).reshape(frames, total)
     except ValueError:
         raise UserError("non-numeric values in the MOTION section", path) from None
-    if not np.isfinite(values).all() or frame_time <= 0:
-        raise UserError("non-finite values or frame time in the MOTION section", path)
+    check_finite(values, "values in the MOTION section", path, MAX_ABS_VALUE)
     keep = [k for k, n in enumerate(names) if n]
     # end sites carry no channels and no children: dropping them leaves indices valid
     remap = {old: new for new, old in enumerate(keep)}
@@ -159,6 +165,22 @@ def read_bvh(path: str | Path) -> BvhClip:
         frame_time=frame_time,
         values=values,
     )
+
+
+def _frame_header(lines: list[str], path: Path) -> tuple[int, float]:
+    """The ``Frames:`` count and ``Frame Time:`` (seconds) of the MOTION section, checked."""
+    try:
+        frames = int(lines[0].split(":")[1])
+        frame_time = float(lines[1].split(":")[1])
+    except (IndexError, ValueError):
+        raise UserError("missing 'Frames:' or 'Frame Time:' line", path) from None
+    if frames < 0:
+        raise UserError(f"'Frames: {frames}' is negative", path)
+    if not frame_time > 0:  # NaN too
+        raise UserError(f"'Frame Time: {frame_time:g}' is not a positive number of seconds",
+                        path)
+    check_fps(1.0 / frame_time, f"'Frame Time: {frame_time:g}' gives", path)
+    return frames, frame_time
 
 
 def forward(clip: BvhClip, frames: slice | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -316,8 +338,13 @@ def import_bvh(path: str | Path, model: BodyModel, *, betas: np.ndarray | None =
         torch.as_tensor(betas, dtype=model.dtype, device=model.device)[None]
     )[0].detach().cpu().double().numpy()
     rot, pelvis, rest = canonical_source(clip, joint_map)
+    if not _leg_length(rest) > 1e-9:
+        raise UserError("the legs have no length in the rest pose (are the OFFSETs zero?)",
+                        path)
     if scale is None:
         scale = _leg_length(target_rest) / _leg_length(rest)
+    elif not 0 < scale < math.inf:
+        raise UserError(f"scale must be a positive number, got {scale:g}", path)
     world_rot, _ = forward(clip, slice(0, 3))
     start = 1 if leading_tpose(clip, world_rot) else 0
     if (clip.values.shape[0] - start - 1) * clip.frame_time < 1.0 - 1e-6:
@@ -329,4 +356,7 @@ def import_bvh(path: str | Path, model: BodyModel, *, betas: np.ndarray | None =
                       source={"format": "bvh", "file": Path(path).name, "scale": scale,
                               "source_fps": clip.fps, "dropped_tpose_frame": bool(start),
                               "source_frames": int(clip.values.shape[0])})
-    return lock_feet(ground_on_floor(resample(motion, fps), model), model)
+    motion = lock_feet(ground_on_floor(resample(motion, fps), model), model)
+    if not motion.is_finite():  # a backstop: the checks above should make this unreachable
+        raise UserError("the clip does not survive retargeting (non-finite result)", path)
+    return motion

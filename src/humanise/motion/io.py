@@ -22,19 +22,23 @@ as a list; `load_motion` reads a one-sample file (or sample `index` of a K-sampl
 from __future__ import annotations
 
 import json
-import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from humanise.body import BACKENDS
+from humanise.body.skeleton import NUM_BODY_JOINTS
 from humanise.errors import UserError
-from humanise.io_utils import atomic_path
-from humanise.motion.types import Motion
+from humanise.io_utils import Fields, Shape, atomic_path, read_npz
+from humanise.motion.types import MAX_POSE_VALUE, Motion, check_fps
 
 FORMAT = "humanise.motion"
 FORMAT_VERSION = 1
 _REQUIRED = ("format_version", "fps", "trans", "global_orient", "body_pose", "betas")
+_POSE_SHAPES: dict[str, Shape] = {"trans": ("T", 3), "global_orient": ("T", 3),
+                                  "body_pose": ("T", NUM_BODY_JOINTS, 3), "betas": ("S",)}
+_MAX_SAMPLES = 100_000
 
 
 def save_motion(motion: Motion, path: str | Path) -> Path:
@@ -82,20 +86,12 @@ def _arrays(motion: Motion) -> dict[str, np.ndarray]:
     }
 
 
-def open_npz(path: Path) -> Any:
-    """An .npz opened without pickle; a missing or unreadable file is a UserError."""
-    if not path.is_file():
-        raise UserError("no such file", path)
-    try:
-        return np.load(path, allow_pickle=False)
-    except (OSError, ValueError, zipfile.BadZipFile) as err:
-        raise UserError(f"not a readable .npz file ({err})", path) from None
-
-
 def is_humanise_motion(path: str | Path) -> bool:
-    """Whether ``path`` is a motion in the project's format (not, e.g., an AMASS file)."""
-    with open_npz(Path(path)) as data:
-        return "format" in data.files and str(data["format"]) == FORMAT
+    """Whether ``path`` is a motion in the project's format (not, e.g., an AMASS file);
+    ``UserError`` when it is not a readable ``.npz`` archive at all."""
+    arrays = read_npz(path, "motion file", keys=("format",), skip_pickled=True)
+    tag = arrays.get("format")
+    return tag is not None and tag.dtype.kind == "U" and tag.shape == () and str(tag) == FORMAT
 
 
 def load_motion(path: str | Path, index: int = 0) -> Motion:
@@ -108,38 +104,67 @@ def load_motion(path: str | Path, index: int = 0) -> Motion:
 
 
 def load_motions(path: str | Path) -> list[Motion]:
-    """All samples in a motion file, as a list (one element for a one-sample file)."""
+    """All samples in a motion file, as a list (one element for a one-sample file); every
+    field is checked (see the table)."""
     path = Path(path)
-    with open_npz(path) as data:
-        missing = [k for k in _REQUIRED if k not in data.files]
-        if missing:
-            raise UserError(f"not a humanise motion file: missing {', '.join(missing)}", path)
-        try:
-            version = int(data["format_version"])
-            if version != FORMAT_VERSION:
-                raise UserError(f"motion format version {version}, this humanise reads "
-                                f"version {FORMAT_VERSION}", path)
-            arrays = {k: data[k] for k in data.files}
-            multi = "num_samples" in arrays
-            count = int(arrays["num_samples"]) if multi else 1
-            sources = json.loads(str(arrays["source_json"])) if "source_json" in arrays else {}
-            actions = arrays.get("action", np.array(""))
-            motions = []
-            for k in range(count):
-                def pick(key: str, k: int = k) -> np.ndarray:
-                    return arrays[key][k] if multi else arrays[key]
+    fields = Fields(read_npz(path, "motion file"), path, "humanise motion")
+    fields.require(_REQUIRED)
+    if fields.text("format", FORMAT) != FORMAT:
+        raise fields.error("format", f"is not {FORMAT!r}")
+    version = int(fields.scalar("format_version", "integer"))
+    if version != FORMAT_VERSION:
+        raise UserError(f"motion format version {version}, this humanise reads version "
+                        f"{FORMAT_VERSION}", path)
+    fps = check_fps(float(fields.scalar("fps")), "field 'fps':", path)
+    backend = fields.text("body_backend", "anny")
+    if backend not in BACKENDS:
+        raise fields.error("body_backend", f"is {backend!r}, expected one of "
+                                           f"{', '.join(BACKENDS)}")
+    count = _sample_count(fields)
+    lead: tuple[str, ...] = ("K",) if fields.has("num_samples") else ()
+    arrays = {key: fields.array(key, lead + shape, low=-MAX_POSE_VALUE, high=MAX_POSE_VALUE)
+              for key, shape in _POSE_SHAPES.items()}
+    if fields.dim("T") == 0:
+        raise UserError("the clip has no frames", path)
+    actions = _per_sample_actions(fields, lead, count)
+    sources = _per_sample_sources(fields, lead, count)
 
-                action = str(actions[k] if multi else actions)
-                motions.append(Motion(
-                    fps=float(arrays["fps"]), trans=pick("trans"),
-                    global_orient=pick("global_orient"), body_pose=pick("body_pose"),
-                    betas=pick("betas"),
-                    body_backend=str(arrays.get("body_backend", "anny")),
-                    action=action or None,
-                    source=(sources[k] if multi else sources) or {}))
-        except (ValueError, IndexError, KeyError, zipfile.BadZipFile,
-                json.JSONDecodeError) as err:
-            raise UserError(f"malformed motion file ({err})", path) from None
-    if not all(m.is_finite() for m in motions):
-        raise UserError("motion contains non-finite values", path)
-    return motions
+    def sample(key: str, k: int) -> np.ndarray:
+        return arrays[key][k] if lead else arrays[key]
+
+    return [Motion(fps=fps, trans=sample("trans", k), global_orient=sample("global_orient", k),
+                   body_pose=sample("body_pose", k), betas=sample("betas", k),
+                   body_backend=backend, action=actions[k] or None, source=sources[k])
+            for k in range(count)]
+
+
+def _sample_count(fields: Fields) -> int:
+    if not fields.has("num_samples"):
+        return 1
+    count = int(fields.scalar("num_samples", "integer", low=1, high=_MAX_SAMPLES))
+    fields.dims["K"] = count  # the per-sample arrays must have this many rows
+    return count
+
+
+def _per_sample_actions(fields: Fields, lead: tuple[str, ...], count: int) -> list[str]:
+    if not fields.has("action"):
+        return [""] * count
+    actions = fields.array("action", lead, "text")
+    return [str(a) for a in actions] if lead else [str(actions)]
+
+
+def _per_sample_sources(fields: Fields, lead: tuple[str, ...],
+                        count: int) -> list[dict[str, Any]]:
+    if not fields.has("source_json"):
+        return [{} for _ in range(count)]
+    try:
+        sources = json.loads(fields.text("source_json"))
+    except (ValueError, RecursionError) as error:  # ValueError: JSON errors, huge ints
+        raise fields.error("source_json", f"is not JSON ({error})") from None
+    if not lead:
+        sources = [sources]
+    if not (isinstance(sources, list) and len(sources) == count
+            and all(isinstance(s, dict) or s is None for s in sources)):
+        raise fields.error("source_json", "is not a JSON object (a list of one per sample "
+                                          "in a file of several)")
+    return [s or {} for s in sources]

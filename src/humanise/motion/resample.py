@@ -63,6 +63,8 @@ def interpolate_linear(values: Float[np.ndarray, "T D"], fps_in: float,
 
 def resample(motion: Motion, fps: float = DEFAULT_FPS) -> Motion:
     """The clip at ``fps`` frames per second, covering the same time span."""
+    if not (np.isfinite(fps) and fps > 0):
+        raise ValueError(f"resample needs a positive, finite fps, got {fps}")
     if abs(motion.fps - fps) < 1e-9:
         return motion
     times = sample_times(motion.num_frames, motion.fps, fps)

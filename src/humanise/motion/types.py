@@ -9,16 +9,26 @@ joint is ``rest_pelvis(betas) + trans``.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from jaxtyping import Float
 from scipy.spatial.transform import Rotation
 
 from humanise.body.skeleton import NUM_BODY_JOINTS
+from humanise.errors import UserError
+
+if TYPE_CHECKING:
+    from humanise.body.types import BodyModel
 
 ACTIONS: tuple[str, ...] = ("walk", "sit", "stand_up", "lie_down")
 DEFAULT_FPS = 30.0
+# Frame rates a clip file may have (mocap runs at up to a few hundred fps); a rate outside
+# is damage, and resampling it to 30 fps would make absurd frame counts.
+MIN_FPS, MAX_FPS = 1.0, 1000.0
+MAX_POSE_VALUE = 1e5  # translations (metres), rotations (radians), shapes: beyond is damage
 
 # The frame whose placement defines an aligned clip (HUMANISE: the pose that interacts).
 ANCHOR_FRAME: dict[str, int] = {"walk": -1, "sit": -1, "lie_down": -1, "stand_up": 0}
@@ -47,8 +57,8 @@ class Motion:
             raise ValueError(
                 "Motion needs trans [T,3], global_orient [T,3], body_pose [T,21,3]; got "
                 f"{self.trans.shape}, {self.global_orient.shape}, {self.body_pose.shape}")
-        if self.fps <= 0:
-            raise ValueError(f"fps must be positive, got {self.fps}")
+        if not (math.isfinite(self.fps) and self.fps > 0):
+            raise ValueError(f"fps must be positive and finite, got {self.fps}")
 
     @property
     def num_frames(self) -> int:
@@ -91,3 +101,19 @@ class Motion:
     def is_finite(self) -> bool:
         return bool(np.isfinite(self.trans).all() and np.isfinite(self.global_orient).all()
                     and np.isfinite(self.body_pose).all() and np.isfinite(self.betas).all())
+
+
+def check_fps(fps: float, what: str, path: str | Path | None) -> float:
+    """``fps`` if it is a frame rate from ``MIN_FPS`` to ``MAX_FPS``, else ``UserError``."""
+    if not MIN_FPS <= fps <= MAX_FPS:  # False for NaN too
+        raise UserError(f"{what} {fps:g} is not a frame rate from {MIN_FPS:g} to "
+                        f"{MAX_FPS:g} fps", path)
+    return float(fps)
+
+
+def check_body(motion: Motion, model: BodyModel, path: str | Path | None) -> None:
+    """``UserError`` unless the clip's shape parameters fit ``model`` (a clip read from a
+    file may carry another number of them)."""
+    if len(motion.betas) != model.num_betas:
+        raise UserError(f"the clip has {len(motion.betas)} body shape parameters, the "
+                        f"{model.backend} body takes {model.num_betas}", path)

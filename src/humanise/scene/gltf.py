@@ -18,9 +18,10 @@ from humanise.errors import UserError
 from humanise.geometry.mesh_sampling import sample_surface, triangle_areas
 from humanise.scene.labels import LabelMap
 from humanise.scene.scannet import object_from_points
-from humanise.scene.types import Scene
+from humanise.scene.types import Scene, check_coordinates
 
 MIN_POINTS_PER_OBJECT = 50
+MAX_POINTS = 20_000_000  # samples per scene: about 240 MB of points; more is a units mistake
 GREY = 128
 # glTF's y-up frame -> our z-up frame: x -> x, y -> z, z -> -y (a +90 degree turn about x).
 R_ZUP_YUP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
@@ -106,7 +107,8 @@ def _load_trimesh_scene(path: Path):  # -> trimesh.Scene
     import trimesh  # heavy: imported on use
 
     try:
-        return trimesh.load(path, force="scene")
+        with np.errstate(all="ignore"):  # NaN or huge transforms: the vertex checks report them
+            return trimesh.load(path, force="scene")
     except Exception as error:  # trimesh raises many kinds on bad files; report any in a line
         reason = " ".join(str(error).split())[:200] or type(error).__name__
         raise UserError(f"cannot read glTF ({type(error).__name__}: {reason})", path) from None
@@ -117,25 +119,51 @@ def _sample_parts(path: Path, label_map: LabelMap, points_per_m2: float,
     import trimesh
 
     tm_scene = _load_trimesh_scene(path)
-    parts = []
-    for index, node in enumerate(sorted(tm_scene.graph.nodes_geometry)):
-        transform, geometry_name = tm_scene.graph.get(node)
+    meshes = []
+    for node in sorted(tm_scene.graph.nodes_geometry):
+        with np.errstate(all="ignore"):  # a NaN or huge transform: _node_surface reports it
+            transform, geometry_name = tm_scene.graph.get(node)
         mesh = tm_scene.geometry.get(geometry_name)
         if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
             continue  # points, lines: no surface to sample
-        vertices = trimesh.transform_points(np.asarray(mesh.vertices, np.float64), transform)
-        faces = np.asarray(mesh.faces, np.int64)
+        vertices, faces = _node_surface(node, mesh, transform, path)
         area = float(triangle_areas(vertices, faces).sum())
-        if not area > 0:
-            continue
-        count = max(MIN_POINTS_PER_OBJECT, math.ceil(area * points_per_m2))
+        if area > 0:
+            meshes.append((node, mesh, vertices, faces, area))
+    if not meshes:
+        raise UserError("no mesh surfaces to sample in the file", path)
+    counts = [max(MIN_POINTS_PER_OBJECT, math.ceil(area * points_per_m2))
+              for *_, area in meshes]
+    if sum(counts) > MAX_POINTS:
+        raise UserError(f"{sum(counts):.3g} points at {points_per_m2:g} per m^2 is over the "
+                        f"{MAX_POINTS:g} limit (is the file in metres?)", path)
+    parts = []
+    for index, ((node, mesh, vertices, faces, _), count) in enumerate(
+            zip(meshes, counts, strict=True)):
         rng = np.random.default_rng([seed, index])
         points, face_ids, normals = sample_surface(vertices, faces, count, rng)
-        colors = _face_colors(mesh)[face_ids]
+        colors = _face_colors(mesh, node, path)[face_ids]
         parts.append(_Part(node, _label(node, label_map), points, normals, colors, vertices))
-    if not parts:
-        raise UserError("no mesh surfaces to sample in the file", path)
     return parts
+
+
+def _node_surface(node: str, mesh, transform: np.ndarray,
+                  path: Path) -> tuple[Float[np.ndarray, "V 3"], Int[np.ndarray, "F 3"]]:
+    """A node's world-space vertices and its faces, checked: finite, in range, indices
+    within the vertices (damaged buffers and extreme node transforms end here)."""
+    import trimesh
+
+    with np.errstate(over="ignore", invalid="ignore"):  # reported just below
+        vertices = trimesh.transform_points(np.asarray(mesh.vertices, np.float64),
+                                            np.asarray(transform, np.float64))
+    check_coordinates(vertices, f"node {node!r}: vertex positions (after the node transforms)",
+                      path)
+    faces = np.asarray(mesh.faces, np.int64)
+    if faces.ndim != 2 or faces.shape[1] != 3 or faces.min() < 0 \
+            or faces.max() >= len(vertices):
+        raise UserError(f"node {node!r}: triangle indices outside its {len(vertices)} vertices",
+                        path)
+    return vertices, faces
 
 
 def _label(node: str, label_map: LabelMap) -> str:
@@ -146,19 +174,28 @@ def _label(node: str, label_map: LabelMap) -> str:
     return label_map.fine(category_from_node(node))
 
 
-def _face_colors(mesh) -> Int[np.ndarray, "F 3"]:
+def _face_colors(mesh, node: str, path: Path) -> Int[np.ndarray, "F 3"]:
     """``[F, 3]`` uint8 colour per face: the mean of its vertices' colours, the face colour,
     or grey when the file gives none."""
-    vertex = _vertex_colors(mesh)
+    vertex = _vertex_colors(mesh, node, path)
+    faces = np.asarray(mesh.faces)
     if vertex is not None:
-        return vertex[mesh.faces].mean(axis=1).round().astype(np.uint8)
+        return vertex[faces].mean(axis=1).round().astype(np.uint8)
     visual = mesh.visual
     if getattr(visual, "kind", None) == "face":
-        return np.asarray(visual.face_colors)[:, :3].astype(np.uint8)
-    return np.full((len(mesh.faces), 3), GREY, np.uint8)
+        colors = np.asarray(visual.face_colors)
+        _check_color_count(colors, len(faces), f"node {node!r}: face colours", path)
+        return colors[:, :3].astype(np.uint8)
+    return np.full((len(faces), 3), GREY, np.uint8)
 
 
-def _vertex_colors(mesh) -> Int[np.ndarray, "V 3"] | None:
+def _check_color_count(colors: np.ndarray, count: int, what: str, path: Path) -> None:
+    if colors.ndim != 2 or len(colors) != count or colors.shape[1] < 3:
+        raise UserError(f"{what} have shape {list(colors.shape)}, expected [{count}, 3 or 4]",
+                        path)
+
+
+def _vertex_colors(mesh, node: str, path: Path) -> Int[np.ndarray, "V 3"] | None:
     """``[V, 3]`` uint8 vertex colours from vertex colours, a base-colour texture (looked up
     at the vertices' uv) or a base-colour factor; None when there are none."""
     import trimesh
@@ -166,23 +203,39 @@ def _vertex_colors(mesh) -> Int[np.ndarray, "V 3"] | None:
     visual = mesh.visual
     n = len(mesh.vertices)
     if getattr(visual, "kind", None) == "vertex":
-        return np.asarray(visual.vertex_colors)[:, :3].astype(np.uint8)
+        colors = np.asarray(visual.vertex_colors)
+        _check_color_count(colors, n, f"node {node!r}: vertex colours", path)
+        return colors[:, :3].astype(np.uint8)
     material = getattr(visual, "material", None)
     if material is None:
         return None
     image = getattr(material, "baseColorTexture", None)  # PBRMaterial (glTF)
     if image is None:
         image = getattr(material, "image", None)  # SimpleMaterial
-    factor = getattr(material, "baseColorFactor", None)
+    factor = _color_factor(getattr(material, "baseColorFactor", None), node, path)
     uv = getattr(visual, "uv", None)
     if image is not None and uv is not None and len(uv) == n:
+        if not np.isfinite(np.asarray(uv, np.float64)).all():
+            raise UserError(f"node {node!r}: texture coordinates hold NaN or infinite values",
+                            path)
         colors = trimesh.visual.uv_to_color(uv, image)[:, :3].astype(np.float64)
         if factor is not None:  # glTF: base colour = texture * factor
-            colors *= np.asarray(factor, np.float64)[:3] / 255.0
+            colors *= factor / 255.0
         return colors.round().astype(np.uint8)
     if factor is not None:
-        return np.tile(np.asarray(factor)[:3].astype(np.uint8), (n, 1))
+        return np.tile(factor.astype(np.uint8), (n, 1))
     return None
+
+
+def _color_factor(factor, node: str, path: Path) -> Float[np.ndarray, "3"] | None:
+    """A material's base-colour factor as ``[3]`` RGB in 0-255, checked."""
+    if factor is None:
+        return None
+    rgb = np.asarray(factor, np.float64).reshape(-1)[:3]
+    if len(rgb) < 3 or not np.isfinite(rgb).all() or rgb.min() < 0 or rgb.max() > 255:
+        raise UserError(f"node {node!r}: base colour factor {rgb.tolist()} is not an RGB "
+                        "colour", path)
+    return rgb
 
 
 def _up_axis(parts: list[_Part], path: Path) -> tuple[str, str]:

@@ -25,19 +25,22 @@ An object's points are those whose `instance_ids` equal its id.
 from __future__ import annotations
 
 import json
-import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from humanise.errors import UserError
-from humanise.io_utils import atomic_path
-from humanise.scene.types import Scene, SceneObject
+from humanise.io_utils import Fields, atomic_path, read_npz
+from humanise.scene.labels import NYU40_NAMES
+from humanise.scene.types import MAX_COORDINATE, Scene, SceneObject
 
 FORMAT_VERSION = 1
 _REQUIRED = ("format_version", "points", "colors", "instance_ids", "semantic_ids",
              "object_ids", "object_labels", "object_nyu40", "object_centers", "object_sizes",
              "object_yaws", "object_fronts")
+_MAX_ID = np.iinfo(np.int32).max  # ids are stored as int32
+_MAX_YAW = 1e3  # radians; any angle is one of these plus turns
+_UNIT = 1.0 + 1e-3  # normals and fronts are unit vectors, up to rounding
 
 
 def save_scene(scene: Scene, path: str | Path) -> Path:
@@ -70,36 +73,62 @@ def save_scene(scene: Scene, path: str | Path) -> Path:
 
 
 def load_scene(path: str | Path) -> Scene:
+    """Read a scene written by ``save_scene``; every field is checked (see the table)."""
     path = Path(path)
+    fields = Fields(read_npz(path, "scene file"), path, "humanise scene")
+    fields.require(_REQUIRED)
+    version = int(fields.scalar("format_version", "integer"))
+    if version != FORMAT_VERSION:
+        raise UserError(f"unsupported scene format version {version}", path)
+    points = fields.array("points", ("N", 3), low=-MAX_COORDINATE, high=MAX_COORDINATE)
+    if len(points) == 0:
+        raise UserError("the scene has no points", path)
+    return Scene(
+        points=points.astype(np.float32),
+        colors=fields.array("colors", ("N", 3), "integer", low=0, high=255).astype(np.uint8),
+        instance_ids=fields.array("instance_ids", ("N",), "integer", low=0,
+                                  high=_MAX_ID).astype(np.int32),
+        semantic_ids=fields.array("semantic_ids", ("N",), "integer", low=0,
+                                  high=len(NYU40_NAMES)).astype(np.int16),
+        objects=_objects(fields),
+        normals=(fields.array("normals", ("N", 3), low=-_UNIT, high=_UNIT).astype(np.float32)
+                 if fields.has("normals") else None),
+        scene_id=fields.text("scene_id", path.stem), source=fields.text("source"),
+        T_normalised_original=(fields.array("T_normalised_original", (4, 4),
+                                            low=-MAX_COORDINATE, high=MAX_COORDINATE)
+                               .astype(np.float64)
+                               if fields.has("T_normalised_original") else np.eye(4)),
+        meta=_meta(fields),
+    )
+
+
+def _objects(fields: Fields) -> list[SceneObject]:
+    ids = fields.array("object_ids", ("K",), "integer", low=1, high=_MAX_ID)
+    if len(np.unique(ids)) != len(ids):
+        raise fields.error("object_ids", "repeats an id")
+    labels = fields.array("object_labels", ("K",), "text")
+    nyu40 = fields.array("object_nyu40", ("K",), "integer", low=0, high=len(NYU40_NAMES))
+    centers = fields.array("object_centers", ("K", 3), low=-MAX_COORDINATE, high=MAX_COORDINATE)
+    sizes = fields.array("object_sizes", ("K", 3), low=0, high=2 * MAX_COORDINATE)
+    yaws = fields.array("object_yaws", ("K",), low=-_MAX_YAW, high=_MAX_YAW)
+    fronts = fields.array("object_fronts", ("K", 3), low=-_UNIT, high=_UNIT, allow_nan=True)
+    has_front = ~np.isnan(fronts).any(axis=1)
+    if np.isnan(fronts[~has_front]).sum() != 3 * (~has_front).sum():
+        raise fields.error("object_fronts", "mixes NaN and numbers in one row (NaN means "
+                                            "no front: all three)")
+    instance_ids = fields.arrays["instance_ids"]
+    return [SceneObject(id=int(ids[k]), label=str(labels[k]), nyu40=int(nyu40[k]),
+                        center=centers[k].astype(np.float64), size=sizes[k].astype(np.float64),
+                        yaw=float(yaws[k]), point_indices=np.flatnonzero(instance_ids == ids[k]),
+                        front=fronts[k].astype(np.float64) if has_front[k] else None)
+            for k in range(len(ids))]
+
+
+def _meta(fields: Fields) -> dict:
     try:
-        with np.load(path, allow_pickle=False) as data:
-            missing = [k for k in _REQUIRED if k not in data.files]
-            if missing:
-                raise UserError(f"not a humanise scene file: missing {', '.join(missing)}", path)
-            a = {k: data[k] for k in data.files}
-    except FileNotFoundError:
-        raise UserError("scene file not found", path) from None
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as error:
-        raise UserError(f"cannot read scene file ({error})", path) from None
-    if int(a["format_version"]) != FORMAT_VERSION:
-        raise UserError(f"unsupported scene format version {int(a['format_version'])}", path)
-    instance_ids = a["instance_ids"]
-    objects = []
-    for k, object_id in enumerate(a["object_ids"].tolist()):
-        front = a["object_fronts"][k]
-        objects.append(SceneObject(
-            id=int(object_id), label=str(a["object_labels"][k]), nyu40=int(a["object_nyu40"][k]),
-            center=a["object_centers"][k].copy(), size=a["object_sizes"][k].copy(),
-            yaw=float(a["object_yaws"][k]), point_indices=np.flatnonzero(instance_ids == object_id),
-            front=None if np.isnan(front).any() else front.copy(),
-        ))
-    try:
-        return Scene(
-            points=a["points"], colors=a["colors"], instance_ids=instance_ids,
-            semantic_ids=a["semantic_ids"], objects=objects, normals=a.get("normals"),
-            scene_id=str(a.get("scene_id", path.stem)), source=str(a.get("source", "")),
-            T_normalised_original=a.get("T_normalised_original", np.eye(4)),
-            meta=json.loads(str(a.get("meta_json", "{}"))),
-        )
-    except ValueError as error:
-        raise UserError(f"inconsistent scene file ({error})", path) from None
+        meta = json.loads(fields.text("meta_json", "{}"))
+    except (ValueError, RecursionError) as error:  # ValueError: JSON errors, huge ints
+        raise fields.error("meta_json", f"is not JSON ({error})") from None
+    if not isinstance(meta, dict):
+        raise fields.error("meta_json", "is not a JSON object")
+    return meta

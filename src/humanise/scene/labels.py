@@ -35,6 +35,30 @@ FINE_TO_NYU40: dict[str, str] = {
 }
 
 
+def _read_tsv(path: Path) -> dict[str, object]:
+    with path.open(newline="") as handle:
+        rows = list(csv.DictReader(handle, delimiter="\t"))
+    if rows and not {"raw_category", "nyu40class"} <= set(rows[0]):
+        raise KeyError("needs the columns raw_category and nyu40class")
+    return {str(row["raw_category"]): row["nyu40class"] for row in rows}
+
+
+def _read_json(path: Path) -> dict[str, object]:
+    mapping = json.loads(path.read_text())
+    if not isinstance(mapping, dict):
+        raise ValueError("expected a JSON object")
+    return mapping
+
+
+def _class_name(value: object) -> str | None:
+    """A NYU40 class name from a label map's value (a name or an id), None if unknown."""
+    if isinstance(value, str) and value in NYU40_IDS:
+        return value
+    if type(value) is int and 1 <= value <= len(NYU40_NAMES):
+        return NYU40_NAMES[value - 1]
+    return None
+
+
 def nyu40_id(name: str) -> int:
     return NYU40_IDS[name]
 
@@ -59,27 +83,25 @@ class LabelMap:
 
     @classmethod
     def from_file(cls, path: str | Path | None, rename: dict[str, str] | None = None) -> LabelMap:
+        """The map in a ScanNet ``.tsv`` or a ``.json`` file (values: NYU40 class names, or
+        their ids 1-40); ``UserError`` naming the file for anything else."""
         if path is None:
             return cls(rename=rename)
         path = Path(path)
         if not path.is_file():
             raise UserError("label map not found", path)
         try:
-            if path.suffix == ".tsv":
-                with path.open(newline="") as handle:
-                    rows = list(csv.DictReader(handle, delimiter="\t"))
-                mapping = {row["raw_category"]: row["nyu40class"] for row in rows}
-            else:
-                mapping = json.loads(path.read_text())
-                if not isinstance(mapping, dict):
-                    raise ValueError("expected a JSON object")
-        except (KeyError, ValueError, UnicodeDecodeError) as error:
+            raw = _read_tsv(path) if path.suffix.lower() == ".tsv" else _read_json(path)
+        except OSError as error:
+            raise UserError(f"cannot read label map ({error.strerror or error})", path) from None
+        except (KeyError, ValueError, UnicodeDecodeError, RecursionError) as error:
             raise UserError(f"malformed label map ({error})", path) from None
-        unknown = sorted({v for v in mapping.values() if v not in NYU40_IDS})
+        mapping = {key: _class_name(value) for key, value in raw.items()}
+        unknown = sorted({repr(raw[k]) for k, v in mapping.items() if v is None})
         if unknown:
             raise UserError(f"label map names unknown NYU40 classes: {', '.join(unknown[:5])}",
                             path)
-        return cls(mapping, rename)
+        return cls({k: v for k, v in mapping.items() if v is not None}, rename)
 
     def fine(self, name: str) -> str:
         """The fine category for a raw name (after ``rename``), lower case."""

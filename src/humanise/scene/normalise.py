@@ -48,6 +48,8 @@ def floor_points(scene: Scene, seed: int = 0) -> Float[np.ndarray, "K 3"]:
     rng = np.random.default_rng(seed)
     probe = points[rng.choice(len(points), min(len(points), 20000), replace=False)]
     low = probe[probe[:, 2] <= np.percentile(probe[:, 2], 40)]
+    if len(low) < 3:
+        raise UserError(f"scene {scene.scene_id}: too few points to find a floor in")
     best, best_score = None, -1.0
     for _ in range(300):
         a, b, c = low[rng.choice(len(low), 3, replace=False)]

@@ -23,7 +23,8 @@ import numpy as np
 from jaxtyping import Float, Int
 
 from humanise.errors import UserError
-from humanise.io_utils import atomic_path
+from humanise.io_utils import atomic_path, check_finite
+from humanise.scene.types import check_coordinates
 
 # PLY type names (both spellings) -> numpy type codes without byte order.
 _TYPES: dict[str, str] = {
@@ -80,7 +81,10 @@ def read_ply(path: str | Path) -> PlyMesh:
     path = Path(path)
     if not path.is_file():
         raise UserError("PLY file not found", path)
-    data = path.read_bytes()
+    try:
+        data = path.read_bytes()
+    except OSError as error:
+        raise UserError(f"cannot read PLY file ({error.strerror or error})", path) from None
     fmt, elements, body_start = _parse_header(data, path)
     if fmt == "ascii":
         values = _read_ascii(data[body_start:], elements, path)
@@ -164,6 +168,8 @@ def _read_binary_element(data: bytes, offset: int, order: str, element: _Element
                          path: Path) -> tuple[dict, int]:
     """One element's values and the offset after it. Lists whose rows all have the first
     row's lengths (triangle meshes) are read in one vectorised pass."""
+    if not element.properties:  # nothing stored per row
+        return {}, offset
     lengths = _first_row_list_lengths(data, offset, order, element, path)
     fields: list[tuple] = []
     for prop in element.properties:
@@ -323,7 +329,8 @@ def _ascii_int(token: bytes, path: Path) -> int:
 def _ascii_column(tokens: np.ndarray, code: str, path: Path) -> np.ndarray:
     try:
         if code[0] == "f":
-            return tokens.astype(np.float64).astype(code)
+            with np.errstate(over="ignore"):  # 1e39 as float32 is inf, refused later
+                return tokens.astype(np.float64).astype(code)
         return tokens.astype(np.int64).astype(code)
     except (ValueError, OverflowError) as error:
         raise UserError(f"malformed PLY: bad number ({error})", path) from None
@@ -346,7 +353,9 @@ def _assemble(elements: list[_Element], values: _Values, path: Path) -> PlyMesh:
         if props[name].is_list and name in ("x", "y", "z", "nx", "ny", "nz", "red", "green",
                                              "blue"):
             raise UserError(f"PLY vertex property '{name}' is a list", path)
-    vertices = np.stack([np.asarray(vertex[a], dtype=np.float64) for a in "xyz"], axis=1)
+    with np.errstate(invalid="ignore"):  # damaged bodies hold signalling NaNs: checked next
+        vertices = np.stack([np.asarray(vertex[a], dtype=np.float64) for a in "xyz"], axis=1)
+    check_coordinates(vertices, "PLY vertex positions", path)
     colors = None
     if all(c in props for c in ("red", "green", "blue")):
         if any(props[c].dtype != "u1" for c in ("red", "green", "blue")):
@@ -354,8 +363,10 @@ def _assemble(elements: list[_Element], values: _Values, path: Path) -> PlyMesh:
         colors = np.stack([np.asarray(vertex[c]) for c in ("red", "green", "blue")], 1)
     normals = None
     if all(n in props for n in ("nx", "ny", "nz")):
-        normals = np.stack([np.asarray(vertex[n], dtype=np.float64) for n in ("nx", "ny", "nz")],
-                           axis=1)
+        with np.errstate(invalid="ignore"):
+            normals = np.stack([np.asarray(vertex[n], dtype=np.float64)
+                                for n in ("nx", "ny", "nz")], axis=1)
+        check_finite(normals, "PLY normals", path)
     faces = np.zeros((0, 3), dtype=np.int64)
     if "face" in by_name:
         faces = _faces(by_name["face"], values["face"], len(vertices), path)

@@ -15,7 +15,7 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeGuard
 
 import numpy as np
 from jaxtyping import Float, Int
@@ -26,7 +26,9 @@ from humanise.io_utils import write_text_atomic
 from humanise.scene.boxes import FRONTED, box_size_in_yaw, estimate_front, fit_box
 from humanise.scene.labels import LabelMap, nyu40_name
 from humanise.scene.ply import read_ply, write_ply
-from humanise.scene.types import Scene, SceneObject
+from humanise.scene.types import Scene, SceneObject, unit_normals
+
+_MAX_ID = np.iinfo(np.int32).max - 1  # object ids are objectId + 1, stored as int32
 
 
 def scannet_files(folder: Path, scene_id: str) -> tuple[Path, Path, Path]:
@@ -43,8 +45,8 @@ def load_scannet(folder: str | Path, label_map: LabelMap | None = None,
     ``label_map.fine(raw category)`` and its class ``label_map.nyu40(label)``. Points in no
     segment group get instance 0 and semantic 0. Where groups share a segment the later one
     takes it (as ScanNet's own export scripts do); objects left with no point are dropped.
-    Normals are the PLY's ``nx, ny, nz`` when stored, else area-weighted vertex normals of
-    the faces, else None (a point cloud without normals).
+    Normals are the PLY's ``nx, ny, nz`` when stored (scaled to unit length), else
+    area-weighted vertex normals of the faces, else None (a point cloud without normals).
 
     Raises:
         UserError: a missing folder or file, malformed JSON or PLY, segment indices that do
@@ -58,7 +60,7 @@ def load_scannet(folder: str | Path, label_map: LabelMap | None = None,
     for path in (ply_path, agg_path, segs_path):
         if not path.is_file():
             raise UserError(f"missing ScanNet file {path.name}", path)
-    mesh = read_ply(ply_path)
+    mesh = read_ply(ply_path)  # checks the coordinates
     if len(mesh.vertices) == 0:
         raise UserError("scene has no points (the mesh has no vertices)", ply_path)
     seg_indices = _read_segments(segs_path, len(mesh.vertices))
@@ -67,7 +69,7 @@ def load_scannet(folder: str | Path, label_map: LabelMap | None = None,
     instance_ids, labels = _assign_instances(groups, seg_indices, agg_path, segs_path, label_map)
 
     points = mesh.vertices.astype(np.float32)
-    normals = mesh.normals
+    normals = None if mesh.normals is None else unit_normals(mesh.normals)
     if normals is None and len(mesh.faces):
         normals = vertex_normals(mesh.vertices, mesh.faces)
     colors = mesh.colors if mesh.colors is not None else np.full((len(points), 3), 128, np.uint8)
@@ -91,8 +93,15 @@ def load_scannet(folder: str | Path, label_map: LabelMap | None = None,
 def _read_json(path: Path) -> Any:
     try:
         return json.loads(path.read_text())
-    except (ValueError, UnicodeDecodeError) as error:
+    except OSError as error:
+        raise UserError(f"cannot read ({error.strerror or error})", path) from None
+    except (ValueError, UnicodeDecodeError, RecursionError) as error:
         raise UserError(f"malformed JSON ({error})", path) from None
+
+
+def _is_id(value: Any) -> TypeGuard[int]:
+    """A JSON integer usable as a segment or object id (int32, booleans excluded)."""
+    return type(value) is int and 0 <= value < _MAX_ID
 
 
 def _read_segments(path: Path, num_vertices: int) -> Int[np.ndarray, " V"]:
@@ -100,8 +109,9 @@ def _read_segments(path: Path, num_vertices: int) -> Int[np.ndarray, " V"]:
     data = _read_json(path)
     if not isinstance(data, dict) or not isinstance(data.get("segIndices"), list):
         raise UserError("malformed segments file: no 'segIndices' list", path)
-    if not all(isinstance(s, int) for s in data["segIndices"]):
-        raise UserError("malformed segments file: 'segIndices' must be integers", path)
+    if not all(_is_id(s) for s in data["segIndices"]):
+        raise UserError("malformed segments file: 'segIndices' must be integers from 0 to "
+                        f"{_MAX_ID - 1}", path)
     seg_indices = np.asarray(data["segIndices"], dtype=np.int64).reshape(-1)
     if len(seg_indices) != num_vertices:
         raise UserError(f"segIndices has {len(seg_indices)} entries but the mesh has "
@@ -118,7 +128,7 @@ def _read_groups(path: Path) -> list[tuple[int, str, list[int]]]:
     seen: set[int] = set()
     for i, group in enumerate(data["segGroups"]):
         object_id = group.get("objectId", group.get("id")) if isinstance(group, dict) else None
-        if not (isinstance(object_id, int) and object_id >= 0 and _is_group(group)):
+        if not (_is_id(object_id) and _is_group(group)):
             raise UserError(f"malformed aggregation file: segGroup {i} needs an integer "
                             "'objectId', a 'label' and a list of integer 'segments'", path)
         if object_id in seen:
@@ -131,7 +141,7 @@ def _read_groups(path: Path) -> list[tuple[int, str, list[int]]]:
 
 def _is_group(group: dict) -> bool:
     return (isinstance(group.get("label"), str) and isinstance(group.get("segments"), list)
-            and all(isinstance(s, int) for s in group["segments"]))
+            and all(_is_id(s) for s in group["segments"]))
 
 
 def _assign_instances(groups: list[tuple[int, str, list[int]]], seg_indices: np.ndarray,
@@ -197,8 +207,12 @@ def export_scannet(scene: Scene, out_dir: str | Path, scene_id: str | None = Non
     target = out_dir / scene_id
     if target.exists() and not target.is_dir():
         raise UserError("cannot export a ScanNet folder: a file of that name exists", target)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{scene_id}.", suffix=".tmp", dir=out_dir))
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{scene_id}.", suffix=".tmp", dir=out_dir))
+    except OSError as error:
+        raise UserError(f"cannot write a ScanNet folder here ({error.strerror or error})",
+                        out_dir) from None
     try:
         _write_scannet_files(scene, tmp, scene_id)
         if not target.exists():
@@ -206,6 +220,8 @@ def export_scannet(scene: Scene, out_dir: str | Path, scene_id: str | None = Non
         else:
             for name in (p.name for p in scannet_files(tmp, scene_id)):
                 os.replace(tmp / name, target / name)
+    except OSError as error:
+        raise UserError(f"cannot write ({error.strerror or error})", target) from None
     finally:
         if tmp.exists():
             shutil.rmtree(tmp)

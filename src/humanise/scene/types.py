@@ -3,9 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 from jaxtyping import Float, Int
+
+from humanise.io_utils import check_finite
+
+# Any real scene lies well within this many metres of its origin: larger coordinates are
+# damage (flipped bits, a wrong byte order) or units far from metres.
+MAX_COORDINATE = 1e5
 
 # Object frame: x to the object's right, y to its back, z up; an object "faces" local -y
 # (a seated person faces the same way), so front = Rz(yaw) @ (0, -1, 0).
@@ -117,3 +124,17 @@ class Scene:
             normals=None if self.normals is None else self.normals[indices],
             instance_ids=instance_ids, semantic_ids=self.semantic_ids[indices], objects=objects,
         )
+
+
+def check_coordinates(values: np.ndarray, what: str, path: str | Path | None) -> None:
+    """``UserError`` unless every coordinate is finite and within ``MAX_COORDINATE`` m."""
+    check_finite(values, f"{what} (metres)", path, MAX_COORDINATE)
+
+
+def unit_normals(normals: Float[np.ndarray, "N 3"]) -> Float[np.ndarray, "N 3"]:
+    """``normals`` scaled to unit length where they are not already (up to rounding, so
+    unit normals keep their exact values); zero rows stay zero."""
+    normals = np.asarray(normals, dtype=np.float64)
+    norms = np.linalg.norm(normals, axis=1, keepdims=True)
+    rescale = (np.abs(norms - 1.0) > 1e-3) & (norms > 0)
+    return np.where(rescale, normals / np.where(norms > 0, norms, 1.0), normals)
