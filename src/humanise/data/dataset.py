@@ -17,8 +17,14 @@ from typing import Any, overload
 
 import numpy as np
 
-from humanise.data.format import pairs, read_manifest, read_records, scene_path, shard_path
-from humanise.errors import UserError
+from humanise.data.format import (
+    pairs,
+    read_manifest,
+    read_records,
+    read_shard,
+    scene_path,
+    shard_path,
+)
 from humanise.motion.types import Motion
 from humanise.scene.types import Scene
 
@@ -77,14 +83,7 @@ def _load_scene(path: Path) -> Scene:
 
 @functools.lru_cache(maxsize=16)
 def _shard_arrays(path: Path) -> dict[str, np.ndarray]:
-    import zipfile
-
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            return {k: data[k] for k in data.files}
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
-        raise UserError(f"broken shard ({type(err).__name__}: {err}); run the same synth "
-                        "command again to rewrite it", path) from None
+    return read_shard(path)
 
 
 def open_dataset(root: str | Path) -> Dataset:

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from humanise.errors import UserError
-from humanise.io_utils import atomic_path
+from humanise.io_utils import atomic_path, read_npz
 
 FORMAT = "humanise.dataset"
 VERSION = 2  # 2: per-scene pairs (fitted clips), targets hit per shard
@@ -129,15 +129,27 @@ def write_shard(path: Path, samples: list[tuple[Any, Sample]], stats: dict) -> N
         np.savez_compressed(f, **arrays)  # type: ignore[arg-type]
 
 
-def _read_json(path: Path, key: str) -> Any:
-    import zipfile
+REPAIR = "run the same synth command again to rewrite it"
 
+
+def read_shard(path: Path, keys: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
+    """A shard's arrays (``keys`` only when given); one line naming a broken shard."""
     try:
-        with np.load(path, allow_pickle=False) as data:
-            return json.loads(str(data[key]))
-    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as err:
-        raise UserError(f"broken shard ({type(err).__name__}: {err}); run the same synth "
-                        "command again to rewrite it", path) from None
+        arrays = read_npz(path, "dataset shard", keys=keys)
+    except UserError as err:
+        reason = str(err).removeprefix(f"{path}: ")
+        raise UserError(f"broken shard ({reason}); {REPAIR}", path) from None
+    missing = [k for k in (keys or ("records_json", "stats_json")) if k not in arrays]
+    if missing:
+        raise UserError(f"broken shard: no {', '.join(missing)}; {REPAIR}", path)
+    return arrays
+
+
+def _read_json(path: Path, key: str) -> Any:
+    try:
+        return json.loads(str(read_shard(path, (key,))[key]))
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise UserError(f"broken shard: unreadable {key} ({err}); {REPAIR}", path) from None
 
 
 def checksum(path: Path) -> str:

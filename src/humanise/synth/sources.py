@@ -120,6 +120,7 @@ def prepare_scene_file(item: Item, out: Path, points_per_m2: float) -> Path:
 
 def prepare_motion_file(item: Item, out: Path, model: BodyModel, rule: CollisionRule) -> Path:
     from humanise.motion import load, load_motion, save_motion
+    from humanise.motion.types import check_body
     from humanise.motion.procedural import procedural
     from humanise.synth.fitted import Fit
     from humanise.synth.prepared import prepare_motion, save_prepared
@@ -136,6 +137,7 @@ def prepare_motion_file(item: Item, out: Path, model: BodyModel, rule: Collision
         motion = procedural(action, int(seed), model=model, **Fit(action, bin_).style())
     else:
         motion = load(item.origin, model)
+        check_body(motion, model, item.origin)
     if motion.action not in REGISTRY:
         raise UserError(f"motion action {motion.action!r} is not one of {', '.join(REGISTRY)} "
                         "(label it when importing: humanise motion import --action)",
