@@ -8,7 +8,7 @@
   candidates, with the same accepted set (target >= 20x).
 
 Run: ``python benchmarks/synthesis.py [--scenes 16] [--motions 4]``; the training-size
-dataset: ``python benchmarks/synthesis.py --training-size 600 --motions 2``.
+dataset: ``python benchmarks/synthesis.py --training-size 600 --motions 2 --per-pair 2``.
 """
 
 from __future__ import annotations
@@ -113,7 +113,7 @@ def dataset_yield(out: Path) -> dict:
                                  for a, n in counts.items()}}
 
 
-def training_size(scenes: int, per_action: int, workers: int) -> dict:
+def training_size(scenes: int, per_action: int, per_pair: int, workers: int) -> dict:
     """The time for a training-size dataset (HUMANISE: about 20k sequences, 600+ scenes)."""
     from collections import Counter
 
@@ -122,8 +122,8 @@ def training_size(scenes: int, per_action: int, workers: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "big"
         start = time.perf_counter()
-        synthesize(SynthConfig(scenes=f"procedural:{scenes}", motions=f"procedural:{per_action}"),
-                   out, workers=workers, progress=True)
+        synthesize(SynthConfig(scenes=f"procedural:{scenes}", motions=f"procedural:{per_action}",
+                               per_pair=per_pair), out, workers=workers, progress=True)
         seconds = time.perf_counter() - start
         dataset = open_dataset(out)
         meta = dataset.metadata()
@@ -134,7 +134,8 @@ def training_size(scenes: int, per_action: int, workers: int) -> dict:
             rooms[ROOM_TYPES[int(scene_id[4:]) % len(ROOM_TYPES)]] += 1
             furniture.append(sum(o.label not in ("wall", "floor", "door", "window")
                                  for o in scene.objects))
-        return {"scenes": scenes, "per_action": per_action, "workers": workers,
+        return {"scenes": scenes, "per_action": per_action, "per_pair": per_pair,
+                "workers": workers,
                 "seconds": round(seconds, 1), "samples": len(meta),
                 "samples_per_min": round(60 * len(meta) / seconds, 1),
                 "room_types": dict(rooms),
@@ -149,11 +150,13 @@ def main() -> None:
     parser.add_argument("--scenes", type=int, default=16)
     parser.add_argument("--motions", type=int, default=4,
                         help="N of procedural:N (fitted clips per action and scene)")
+    parser.add_argument("--per-pair", type=int, default=1, help="samples per fitted target")
     parser.add_argument("--training-size", type=int, metavar="SCENES",
                         help="only time one run of SCENES rooms with 2 workers")
     args = parser.parse_args()
     if args.training_size:
-        print(json.dumps(training_size(args.training_size, args.motions, 2), indent=2))
+        print(json.dumps(training_size(args.training_size, args.motions, args.per_pair, 2),
+                         indent=2))
         return
     config = SynthConfig(scenes=f"procedural:{args.scenes}",
                          motions=f"procedural:{args.motions}")

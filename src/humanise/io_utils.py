@@ -256,3 +256,14 @@ class Fields:
         if numbers.size and (numbers.min() < low or numbers.max() > high):
             raise self.error(key, f"holds values outside [{low:g}, {high:g}] "
                                   f"(from {numbers.min():g} to {numbers.max():g})")
+
+
+def write_npz(path: str | Path, arrays: dict[str, np.ndarray], level: int = 1) -> None:
+    """Write ``arrays`` as an ``.npz`` archive (what ``np.load`` and ``read_npz`` read),
+    atomically, deflated at zlib ``level``: level 1 is about four times faster than
+    ``np.savez_compressed``'s 6, for files a few percent larger."""
+    with atomic_path(path) as tmp, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED,
+                                                   compresslevel=level) as archive:
+        for name, value in arrays.items():
+            with archive.open(f"{name}.npy", "w", force_zip64=True) as member:
+                np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)

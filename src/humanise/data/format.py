@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from humanise.errors import UserError
-from humanise.io_utils import atomic_path, read_npz
+from humanise.io_utils import read_npz, write_npz
 
 FORMAT = "humanise.dataset"
 VERSION = 2  # 2: per-scene pairs (fitted clips), targets hit per shard
@@ -125,8 +125,7 @@ def write_shard(path: Path, samples: list[tuple[Any, Sample]], stats: dict) -> N
             "fps": np.array(float(motions[0].fps)),
             "body_backend": np.array(motions[0].body_backend),
         })
-    with atomic_path(path) as tmp, open(tmp, "wb") as f:
-        np.savez_compressed(f, **arrays)  # type: ignore[arg-type]
+    write_npz(path, arrays)
 
 
 REPAIR = "run the same synth command again to rewrite it"

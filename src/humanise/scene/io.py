@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from humanise.errors import UserError
-from humanise.io_utils import Fields, atomic_path, read_npz
+from humanise.io_utils import Fields, read_npz, write_npz
 from humanise.scene.labels import NYU40_NAMES
 from humanise.scene.types import MAX_COORDINATE, Scene, SceneObject
 
@@ -67,8 +67,7 @@ def save_scene(scene: Scene, path: str | Path) -> Path:
     }
     if scene.normals is not None:
         arrays["normals"] = np.asarray(scene.normals, dtype=np.float32)
-    with atomic_path(path) as tmp, open(tmp, "wb") as handle:
-        np.savez_compressed(handle, **arrays)  # type: ignore[arg-type]
+    write_npz(path, arrays)
     return path
 
 
