@@ -129,3 +129,23 @@ def test_a_scannet_mesh_is_a_scene_source(small, tmp_path):
     assert loaded.num_points == scene.num_points
     assert [item.id for item in scene_items(str(flat))] == ["scene0007_00"]
     np.testing.assert_allclose(loaded.points, scene.points, atol=1e-5)
+
+
+def test_a_run_that_cannot_start_leaves_nothing(tmp_path):
+    from tests.cli.test_cli import run
+
+    motions = tmp_path / "motions"
+    motions.mkdir()
+    (motions / "x.npz").write_bytes(b"junk")
+    out = tmp_path / "out"
+    result = run("synth", "--scenes", "procedural:1", "--motions", str(motions), "--out",
+                 str(out))
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "nothing to synthesise" in lines[0] and "x.npz" in lines[0]
+    assert not out.exists()
+    (tmp_path / "a_file").write_text("")
+    for bad in (str(tmp_path / "a_file"), str(tmp_path / "a_file" / "sub"), ""):
+        result = run("synth", "--scenes", "procedural:1", "--motions", "procedural:1",
+                     "--out", bad)
+        assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1

@@ -5,14 +5,14 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-from pathlib import Path
+import sys
 from typing import Any
 
 from humanise.synth.align import AlignConfig
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from humanise.cli.options import finite_float, int_range
+    from humanise.cli.options import finite_float, int_range, output_dir
 
     parser = subparsers.add_parser(
         "synth", help="synthesise a dataset: motions aligned with scenes, with sentences",
@@ -31,7 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="folder of motions (.npz, .bvh; labelled with an action) or "
                              "procedural:N: clips fitted to each scene's targets, N per "
                              "action and scene (2N lie down; every usable target gets one)")
-    parser.add_argument("--out", type=Path, required=True, help="dataset folder")
+    parser.add_argument("--out", type=output_dir, required=True, help="dataset folder")
     parser.add_argument("--seed", type=int_range(0), default=0, help="global seed (default 0)")
     parser.add_argument("--per-pair", type=int_range(1, 1000), default=1,
                         help="samples kept per (scene, motion) pair, or per target of a "
@@ -77,7 +77,8 @@ def run_synth(args: argparse.Namespace) -> int:
     config = SynthConfig(scenes=args.scenes, motions=args.motions, seed=args.seed,
                          per_pair=args.per_pair, body_backend=args.body_backend,
                          points_per_m2=args.points_per_m2, align=align)
+    # progress bars for a person at a terminal; logs and pipes get the summary alone
     summary = synthesize(config, args.out, workers=args.workers, backend=args.backend,
-                         ray_address=args.ray_address)
+                         ray_address=args.ray_address, progress=sys.stderr.isatty())
     print(json.dumps(summary))
     return 0

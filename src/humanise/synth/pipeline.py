@@ -13,6 +13,7 @@ import dataclasses
 import json
 import logging
 import os
+import shutil
 from collections import Counter
 from collections.abc import Callable
 from pathlib import Path
@@ -135,12 +136,19 @@ def synthesize(config: SynthConfig, out: Path, *, workers: int = 1, backend: str
     # count or machine, and no threads spinning against the workers
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
-    run = executor(backend, workers, ray_address)
+    fresh = not out.exists()
     try:
-        return _synthesize(config, config_dict, out, run, body.load(config.body_backend),
-                           progress, on_result, previous.get("checksums") or {})
+        run = executor(backend, workers, ray_address)
+        try:
+            return _synthesize(config, config_dict, out, run, body.load(config.body_backend),
+                               progress, on_result, previous.get("checksums") or {})
+        finally:
+            run.close()
+    except UserError:
+        if fresh and not (out / "shards").exists():  # nothing to resume: leave nothing
+            shutil.rmtree(out, ignore_errors=True)
+        raise
     finally:
-        run.close()
         torch.set_num_threads(threads)
 
 
