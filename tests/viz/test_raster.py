@@ -8,6 +8,9 @@ import pytest
 from humanise.viz import colors
 from humanise.viz.camera import Camera, look_at, side_view, top_view
 from humanise.viz.raster import (
+    BODY,
+    NOTHING,
+    SCENE,
     Framebuffer,
     draw_mesh,
     fill_holes,
@@ -125,6 +128,7 @@ def test_fill_holes_closes_single_pixel_gaps_only():
     fb.depth[0, :], fb.color[0, :] = np.inf, 255.0  # the border row: open sky
     fill_holes(fb)
     assert np.isfinite(fb.depth[2, 2]) and fb.color[2, 2, 0] == 100.0
+    assert fb.layer[2, 2] == SCENE and fb.layer[0, 2] == NOTHING
     assert np.isinf(fb.depth[0, 2])  # 3 covered neighbours of 8 do not make a gap
 
 
@@ -136,6 +140,7 @@ def test_mesh_covers_its_projection_and_is_lambert_shaded():
     fb = Framebuffer.blank(64, 64)
     changed = draw_mesh(fb, camera, quad, faces, (200, 200, 200))
     assert len(changed) == (2 * 60 / 5) ** 2  # a 2 m square at 5 m: 24 x 24 pixels
+    assert (fb.layer == BODY).sum() == len(changed) and (fb.layer == NOTHING).any()
     # Facing the camera, lit from the camera's (-0.3, -0.6, -1) direction, ambient 0.35.
     cos = 1 / np.linalg.norm([-0.3, -0.6, -1.0])
     assert fb.image()[32, 32, 0] == pytest.approx(200 * (0.35 + 0.65 * cos), abs=1)

@@ -13,7 +13,6 @@ from humanise.viz.render import (
     MotionRenderer,
     RenderOptions,
     check_output,
-    cut_mask,
     parse_size,
     render_to_file,
 )
@@ -106,18 +105,6 @@ def test_top_view_sees_the_whole_room(small_scene, walk, anny_model):
     top = MotionRenderer(small_scene, walk, anny_model, dataclasses.replace(SMALL, view="top"))
     proj = top.camera.project(small_scene.points)
     assert (proj.uv >= 0).all() and (proj.uv[:, 0] <= 160).all() and (proj.uv[:, 1] <= 120).all()
-
-
-def test_cut_walls_drops_the_near_wall_only(small_scene):
-    walls = [o for o in small_scene.objects if o.label == "wall"]
-    forward = np.array([0.0, 1.0, -0.5])  # looking along +y: the wall at low y is near
-    keep = cut_mask(small_scene, forward)
-    near = min(walls, key=lambda o: o.center[1])
-    far = max(walls, key=lambda o: o.center[1])
-    assert not keep[near.point_indices].any()
-    assert keep[far.point_indices].all()
-    # Looking straight down nothing but the ceiling (none here) is cut.
-    assert cut_mask(small_scene, None).all()
 
 
 def test_weights_file_errors_name_the_file(tmp_path):

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import base64
+import io
+import itertools
+import json
 import os
 import shutil
 import socket
@@ -15,11 +19,17 @@ import numpy as np
 import pytest
 
 from humanise.motion import save_motions
+from humanise.scene import procedural
 from humanise.viz import panels
 from humanise.viz.browse import DatasetBrowser
+from humanise.viz.opening import VIEW_POINTS
 from humanise.viz.viewer import Highlight, ViewerApp, default_panels, make_server, url
+from tests.conftest import REALDATA
 from tests.viz.conftest import walking_motion
+from tests.viz.layouts import with_ceiling
 from tests.viz.test_browse import SAMPLES, MemoryDataset, make_record
+
+LIVING_ROOM = REALDATA / "living_room" / "living_room.glb"
 
 
 def free_port() -> int:
@@ -117,11 +127,12 @@ def test_scene_colour_toggle_and_highlight(make_app, small_scene):
     app.set_highlight(Highlight(target.id, (anchor.id,), "near"))
     app.build()
     scene_panel = next(p for p in app.panels if isinstance(p, panels.ScenePanel))
-    assert np.array_equal(scene_panel.cloud.colors, small_scene.colors)
+    cloud, shown = scene_panel.clouds["shown"], scene_panel.indices["shown"]
+    assert np.array_equal(cloud.colors, small_scene.colors[shown])
     scene_panel.color_mode.value = panels.CLASS_COLORS
-    assert not np.array_equal(scene_panel.cloud.colors, small_scene.colors)
-    floor = small_scene.semantic_ids == 2
-    assert (scene_panel.cloud.colors[floor] == (152, 223, 138)).all()
+    assert not np.array_equal(cloud.colors, small_scene.colors[shown])
+    floor = small_scene.semantic_ids[shown] == 2
+    assert floor.any() and (cloud.colors[floor] == (152, 223, 138)).all()
     highlight = next(p for p in app.panels if isinstance(p, panels.HighlightPanel))
     labels = [h.text for h in highlight.handles if hasattr(h, "text")]
     assert labels == [f"target: toilet ({target.id})", f"anchor: cabinet ({anchor.id})"]
@@ -130,6 +141,49 @@ def test_scene_colour_toggle_and_highlight(make_app, small_scene):
     assert boxes[0].dimensions == pytest.approx(np.maximum(target.size, 0.01))
     highlight.enabled.value = False
     assert highlight.handles == []
+
+
+def test_the_scene_opens_on_the_body_with_the_ceiling_and_near_side_hidden(make_app, walk):
+    """The procedural room with a ceiling added: a display subset is sent, the ceiling and the
+    near side start hidden (a toggle shows them), and the camera looks at the body."""
+    scene = with_ceiling(procedural(1))
+    app = make_app()
+    app.set_scene(scene)
+    app.set_motions([("walk", walk)])
+    app.build()
+    panel = next(p for p in app.panels if isinstance(p, panels.ScenePanel))
+    shown, hidden = panel.indices["shown"], panel.indices["hidden"]
+    assert len(shown) + len(hidden) == VIEW_POINTS < scene.num_points
+    assert not set(shown) & set(hidden)
+    ceiling = scene.points[:, 2] > scene.points[:, 2].max() - 0.01
+    assert ceiling[hidden].any() and not ceiling[shown].any()
+    assert panel.clouds["shown"].visible and not panel.clouds["hidden"].visible
+    panel.show_hidden.value = True
+    assert panel.clouds["hidden"].visible
+    assert "points (80000 shown)" in panel.info.content
+    camera = app.server.initial_camera
+    body = np.asarray(timeline(app).meshes[0].vertices)
+    assert np.linalg.norm(np.asarray(camera.look_at)[:2] - body.mean(0)[:2]) < 1.0
+    assert camera.position[2] > body[:, 2].max()  # looking down on it
+    panel.all_points.value = True
+    assert len(panel.indices["shown"]) + len(panel.indices["hidden"]) == scene.num_points
+
+
+def test_the_scene_says_loading_until_its_points_are_sent(make_app, small_scene, monkeypatch):
+    app = make_app()
+    panel = next(p for p in app.panels if isinstance(p, panels.ScenePanel))
+    said = []
+    add = app.server.scene.add_point_cloud
+
+    def add_and_note(*args, **kwargs):
+        said.append(panel.info.content)
+        return add(*args, **kwargs)
+
+    monkeypatch.setattr(app.server.scene, "add_point_cloud", add_and_note)
+    app.set_scene(small_scene)
+    app.build()
+    assert said and set(said) == {panels.LOADING}
+    assert panel.info.content.endswith(f"{len(small_scene.objects)} objects")
 
 
 def test_dataset_panel_browses_samples(make_app, small_scene, anny_model):
@@ -207,16 +261,78 @@ def _listening_addresses(port: int) -> set[str]:
     return found
 
 
-def test_the_page_renders_in_headless_chromium(tmp_path, anny_model):
+class DevTools:
+    """Calls of the Chrome DevTools protocol over one page's websocket."""
+
+    def __init__(self, socket) -> None:
+        self.socket = socket
+        self.ids = itertools.count(1)
+
+    def __call__(self, method: str, **params):
+        call_id = next(self.ids)
+        self.socket.send(json.dumps({"id": call_id, "method": method, "params": params}))
+        while True:  # events come in between
+            reply = json.loads(self.socket.recv())
+            if reply.get("id") == call_id:
+                assert "error" not in reply, reply
+                return reply["result"]
+
+    def text(self) -> str:
+        result = self("Runtime.evaluate", expression="document.body ? document.body.innerText : ''")
+        return str(result["result"].get("value", ""))
+
+
+def _browse(chromium: str, url: str, profile: Path, ready: tuple[str, ...]) -> bytes:
+    """A 1024x768 PNG of ``url`` in headless Chromium, taken once the page's text holds
+    every string of ``ready`` and it has drawn two more frames. Real time, not virtual: the
+    software-WebGL frames take seconds on a busy machine."""
+    from websockets.sync.client import connect
+
+    browser = subprocess.Popen(
+        [chromium, "--headless", "--no-sandbox", "--disable-gpu",
+         "--disable-background-networking", "--hide-scrollbars", f"--user-data-dir={profile}",
+         "--window-size=1024,768", "--remote-debugging-port=0", "about:blank"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        env={**os.environ, "HOME": str(profile.parent)})
+    try:
+        port_file = profile / "DevToolsActivePort"
+        deadline = time.monotonic() + 60
+        while not port_file.exists() or not port_file.read_text().strip():
+            assert time.monotonic() < deadline and browser.poll() is None, "chromium did not start"
+            time.sleep(0.2)
+        port = int(port_file.read_text().split()[0])
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=10) as reply:
+            page = next(p for p in json.load(reply) if p["type"] == "page")
+        with connect(page["webSocketDebuggerUrl"], max_size=None) as socket:
+            call = DevTools(socket)
+            call("Emulation.setDeviceMetricsOverride", width=1024, height=768,
+                 deviceScaleFactor=1, mobile=False)
+            call("Page.navigate", url=url)
+            deadline = time.monotonic() + 180
+            while not all(word in call.text() for word in ready):
+                assert time.monotonic() < deadline, f"the page never showed {ready}"
+                time.sleep(0.5)
+            time.sleep(2.0)  # the canvas fades in
+            call("Runtime.evaluate", awaitPromise=True, expression=(
+                "new Promise(done => requestAnimationFrame(() => requestAnimationFrame(done)))"))
+            return base64.b64decode(call("Page.captureScreenshot", format="png")["data"])
+    finally:
+        browser.terminate()
+        browser.wait(timeout=30)
+
+
+def screenshot(tmp_path: Path, scene: str, motion: Path) -> np.ndarray:
+    """``humanise view --scene scene --motion motion`` on a free port of 127.0.0.1, as
+    headless Chromium shows it once the scene and the body are there: ``[768, 1024, 3]``
+    float RGB."""
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
     if chromium is None:
         pytest.skip("chromium is not installed (make install-test installs it with apt-get)")
-    save_motions([walking_motion(anny_model)], tmp_path / "walk.npz")
     port = free_port()
     log = open(tmp_path / "view.log", "w")
     viewer = subprocess.Popen(
-        [sys.executable, "-m", "humanise.cli.main", "view", "--scene", "procedural:0",
-         "--motion", str(tmp_path / "walk.npz"), "--mesh", "proxy", "--port", str(port)],
+        [sys.executable, "-m", "humanise.cli.main", "view", "--scene", scene,
+         "--motion", str(motion), "--mesh", "proxy", "--port", str(port)],
         stdout=log, stderr=subprocess.STDOUT)
     try:
         ready = f"viewer at http://127.0.0.1:{port}"
@@ -228,27 +344,55 @@ def test_the_page_renders_in_headless_chromium(tmp_path, anny_model):
         with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10) as response:
             assert response.status == 200 and "<html" in response.read().decode().lower()
         assert _listening_addresses(port) == {"127.0.0.1"}
-        shot = tmp_path / "shot.png"
-        subprocess.run(
-            [chromium, "--headless", "--no-sandbox", "--disable-gpu",
-             "--disable-background-networking", "--hide-scrollbars",
-             f"--user-data-dir={tmp_path / 'profile'}", f"--screenshot={shot}",
-             "--window-size=1024,768", "--virtual-time-budget=15000",
-             f"http://127.0.0.1:{port}/"],
-            capture_output=True, timeout=180, check=False,
-            env={**os.environ, "HOME": str(tmp_path)})
-        assert shot.exists(), "chromium wrote no screenshot"
+        # The scene's summary replaces "Loading scene…" once its points are sent; the
+        # timeline's status follows the body.
+        shot = _browse(chromium, f"http://127.0.0.1:{port}/", tmp_path / "profile",
+                       ready=("shown)", "frame 1 /"))
     finally:
         viewer.terminate()
         viewer.wait(timeout=30)
         log.close()
     from PIL import Image
 
-    image = np.asarray(Image.open(shot).convert("RGB"), dtype=np.float64)
+    image = np.asarray(Image.open(io.BytesIO(shot)).convert("RGB"), dtype=np.float64)
     assert image.shape == (768, 1024, 3)
-    # The 3-D canvas: below the software-WebGL notice, left of the GUI panel, above the axes.
-    canvas = image[200:700, 60:640]
-    assert canvas.std() > 10, "the 3-D canvas is blank"
-    # The body (blue, BODY_COLORS[0]) is drawn: the procedural bathroom has no blue.
-    bluish = (canvas[..., 2] > canvas[..., 0] + 50) & (canvas[..., 2] > 150)
-    assert bluish.sum() > 200, "no body in the canvas"
+    return image
+
+
+def canvas(image: np.ndarray) -> np.ndarray:
+    """The 3-D canvas: below the software-WebGL notice, left of the GUI panel, above the
+    axes."""
+    return image[200:700, 60:640]
+
+
+def bluish(region: np.ndarray) -> int:
+    """Pixels of the body's blue (BODY_COLORS[0])."""
+    return int(((region[..., 2] > region[..., 0] + 50) & (region[..., 2] > 150)).sum())
+
+
+def test_the_page_renders_in_headless_chromium(tmp_path, anny_model):
+    save_motions([walking_motion(anny_model)], tmp_path / "walk.npz")
+    shown = canvas(screenshot(tmp_path, "procedural:0", tmp_path / "walk.npz"))
+    assert shown.std() > 10, "the 3-D canvas is blank"
+    # The procedural bathroom has no blue.
+    assert bluish(shown) > 200, "no body in the canvas"
+
+
+def test_the_real_living_room_opens_on_the_room_and_the_body(tmp_path, anny_model):
+    """Its walls and ceiling are one object: the page must not open on the ceiling (the
+    shell's light blue-grey) but on the grey floor and furniture, with the body."""
+    if not LIVING_ROOM.exists():
+        pytest.skip(f"{LIVING_ROOM} not found: the real living room (shared/realdata) is not "
+                    "here")
+    from humanise.scene import load
+    from tests.viz.placed import place
+
+    save_motions([place(load(LIVING_ROOM), "sit", anny_model)], tmp_path / "sit.npz")
+    shown = canvas(screenshot(tmp_path, str(LIVING_ROOM), tmp_path / "sit.npz"))
+    colours = len(np.unique((shown // 16).reshape(-1, 3), axis=0))
+    assert shown.std() > 20 and colours > 30, "the canvas is one flat colour"
+    shell = np.linalg.norm(shown - (208.0, 208.0, 226.0), axis=-1) < 25  # the ceiling's
+    assert shell.mean() < 0.3, "the canvas shows the ceiling"
+    grey = (np.ptp(shown, axis=-1) < 12) & (shown.mean(-1) > 85) & (shown.mean(-1) < 145)
+    assert grey.mean() > 0.2, "no floor or furniture in the canvas"  # both are grey there
+    assert bluish(shown) > 200, "no body in the canvas"

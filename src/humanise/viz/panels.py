@@ -1,7 +1,8 @@
 """The viewer's panels (see ``humanise.viz.viewer``): each adds GUI controls and scene nodes
 and follows the app's signals.
 
-- ``ScenePanel``: the point cloud, in its own colours or coloured by class; object boxes.
+- ``ScenePanel``: the point cloud, in its own colours or coloured by class, opening on a
+  view of the bodies with the ceiling and the near side hidden; object boxes.
 - ``HighlightPanel``: the target and anchor objects as labelled oriented boxes.
 - ``CaptionPanel``: the sentence of the sample (or any caption a panel sets).
 - ``TimelinePanel``: the body meshes, play/pause, frame slider, speed, one or all motions,
@@ -24,11 +25,13 @@ from humanise.motion.types import Motion
 from humanise.scene.types import Scene, SceneObject
 from humanise.viz import colors as palette
 from humanise.viz.browse import ALL, DatasetBrowser
+from humanise.viz.opening import display_subset, opening_view
 from humanise.viz.viewer import Highlight, ViewerApp
 
 OWN_COLORS = "own colours"
 CLASS_COLORS = "by class"
 SHOW_ALL = "all together"
+LOADING = "_Loading scene…_"
 MAX_GHOSTS = 40  # per motion; the step grows for long clips
 
 
@@ -65,11 +68,18 @@ def _box(app: ViewerApp, name: str, obj: SceneObject, color: tuple[int, int, int
 
 class ScenePanel:
     """The scene's point cloud (own colours or NYU40 class colours), point size, and the
-    boxes of every object (off by default)."""
+    boxes of every object (off by default).
+
+    It opens on ``humanise.viz.opening``'s view: a display-sized subset of the points, the
+    ceiling and the near side hidden (a toggle shows them), "Loading scene…" until the
+    points are sent; a toggle sends all points instead.
+    """
 
     def __init__(self, point_size: float | None = None) -> None:
         self.point_size = point_size
-        self.cloud: Any = None
+        self.clouds: dict[str, Any] = {}  # "shown" and "hidden" (the ceiling, the near side)
+        self.indices: dict[str, np.ndarray] = {}  # their scene point indices
+        self._drawn: tuple[Any, ...] | None = None  # (scene, tracks, all points) shown
         self._boxes: list[Any] = []
 
     def build(self, app: ViewerApp) -> None:
@@ -79,12 +89,19 @@ class ScenePanel:
                                                    initial_value=OWN_COLORS)
             self.size_slider = app.gui.add_slider("Point size (cm)", 0.5, 8.0, 0.5,
                                                   initial_value=2.5)
+            self.show_hidden = app.gui.add_checkbox("Ceiling and near side",
+                                                    initial_value=False)
+            self.all_points = app.gui.add_checkbox("All points (slower)", initial_value=False)
             self.show_boxes = app.gui.add_checkbox("Object boxes", initial_value=False)
-            self.info = app.gui.add_markdown("")
+            self.info = app.gui.add_markdown(LOADING)
         self.color_mode.on_update(lambda _: self._recolor())
         self.size_slider.on_update(lambda _: self._resize())
+        self.show_hidden.on_update(lambda _: self._show_hidden())
+        self.all_points.on_update(lambda _: self._draw())
         self.show_boxes.on_update(lambda _: self._draw_boxes())
+        # The opening view depends on the bodies: redraw when they change.
         app.scene_changed.connect(self._draw)
+        app.motions_changed.connect(self._draw)
 
     def colors(self, scene: Scene) -> np.ndarray:
         if self.color_mode.value == CLASS_COLORS:
@@ -92,43 +109,61 @@ class ScenePanel:
         return np.asarray(scene.colors, dtype=np.uint8)
 
     def _draw(self) -> None:
-        scene = self.app.scene
-        if self.cloud is not None:
-            self.cloud.remove()
-            self.cloud = None
+        scene, tracks = self.app.scene, self.app.tracks
+        state = (scene, tracks, self.all_points.value)
+        if self._drawn is not None and all(a is b for a, b in zip(state, self._drawn,
+                                                                  strict=True)):
+            return
+        self._drawn = state
+        for cloud in self.clouds.values():
+            cloud.remove()
+        self.clouds, self.indices = {}, {}
         self.app.server.scene.add_grid("/grid", width=10.0, height=10.0, plane="xy",
                                        visible=scene is None or scene.num_points == 0)
         if scene is None or scene.num_points == 0:
             self.info.content = "no scene"
             self._draw_boxes()
             return
+        self.info.content = LOADING
+        view = opening_view(scene, tracks)
+        sent = (np.arange(scene.num_points) if self.all_points.value
+                else display_subset(scene.num_points))
         if self.point_size is None:
             from humanise.viz.render import point_spacing
 
-            self.size_slider.value = float(np.clip(
-                round(150 * point_spacing(scene) * 2) / 2, 0.5, 8.0))
-        self.cloud = self.app.server.scene.add_point_cloud(
-            "/scene/points", np.asarray(scene.points, dtype=np.float32), self.colors(scene),
-            point_size=self.size_slider.value / 100, precision="float32",
-            point_shading="flat")
-        self.info.content = (f"`{html.escape(scene.scene_id)}`: {scene.num_points} points, "
-                             f"{len(scene.objects)} objects")
-        low, high = scene.points.min(0), scene.points.max(0)
-        center = (low + high) / 2
+            # A subset's points lie further apart than the scene's.
+            spacing = point_spacing(scene) * np.sqrt(scene.num_points / len(sent))
+            self.size_slider.value = float(np.clip(round(150 * spacing * 2) / 2, 0.5, 8.0))
+        self.indices = {"shown": sent[~view.hidden[sent]], "hidden": sent[view.hidden[sent]]}
+        colors = self.colors(scene)
+        for name, index in self.indices.items():
+            if not len(index):  # e.g. a room without a ceiling, seen from its open side
+                continue
+            self.clouds[name] = self.app.server.scene.add_point_cloud(
+                f"/scene/{name}", np.asarray(scene.points[index], dtype=np.float32),
+                colors[index], point_size=self.size_slider.value / 100, precision="float32",
+                point_shading="flat", visible=name == "shown" or self.show_hidden.value)
         camera = self.app.server.initial_camera
-        extent = float(max(high[0] - low[0], high[1] - low[1]))
-        camera.look_at = (float(center[0]), float(center[1]), float(low[2]))
-        camera.position = (float(center[0]), float(center[1] - 0.45 * (high[1] - low[1])),
-                           float(high[2] + 0.9 * extent))  # above and behind the -y wall
+        camera.look_at = _vec3(view.look_at)
+        camera.position = _vec3(view.position)
+        # Sent after the points, so the browser shows it once it has them.
+        self.info.content = (f"`{html.escape(scene.scene_id)}`: {scene.num_points} points "
+                             f"({len(sent)} shown), {len(scene.objects)} objects")
         self._draw_boxes()
 
     def _recolor(self) -> None:
-        if self.cloud is not None and self.app.scene is not None:
-            self.cloud.colors = self.colors(self.app.scene)
+        if self.app.scene is not None:
+            colors = self.colors(self.app.scene)
+            for name, cloud in self.clouds.items():
+                cloud.colors = colors[self.indices[name]]
 
     def _resize(self) -> None:
-        if self.cloud is not None:
-            self.cloud.point_size = self.size_slider.value / 100
+        for cloud in self.clouds.values():
+            cloud.point_size = self.size_slider.value / 100
+
+    def _show_hidden(self) -> None:
+        if "hidden" in self.clouds:
+            self.clouds["hidden"].visible = self.show_hidden.value
 
     def _draw_boxes(self) -> None:
         for handle in self._boxes:

@@ -3,7 +3,8 @@
 Everything is vectorised over fragments (candidate pixels of a primitive), so a frame of a
 body mesh over a scene costs tens of milliseconds on one CPU core; no GPU, no display and
 no OpenGL are involved. A fragment is one (pixel, depth) sample of one primitive; a
-``Framebuffer`` keeps, for every pixel, the nearest fragment drawn so far.
+``Framebuffer`` keeps, for every pixel, the nearest fragment drawn so far and the layer it
+belongs to (``NOTHING``, ``SCENE`` or ``BODY``), so a test can count what shows of the body.
 
 Pixel ``(u, v)`` covers ``[u, u+1) x [v, v+1)``; its centre is sampled. Pixel index
 ``v * width + u``.
@@ -20,6 +21,10 @@ from humanise.geometry.mesh_sampling import vertex_normals
 from humanise.viz.camera import NEAR, Camera
 
 _MAX_FRAGMENTS = 4_000_000  # candidate fragments per batch of primitives (memory bound)
+MIN_SPLAT_PX, MAX_SPLAT_PX = 1.0, 12.0  # point splat widths on screen
+
+# Layers: what a pixel of a ``Framebuffer`` shows.
+NOTHING, SCENE, BODY = 0, 1, 2
 
 
 @dataclasses.dataclass(frozen=True)
@@ -157,25 +162,28 @@ def nearest(pixel: Int[np.ndarray, " K"], depth: Float[np.ndarray, " K"]) -> Int
 
 @dataclasses.dataclass
 class Framebuffer:
-    """An RGB image with a depth per pixel (inf where nothing was drawn).
+    """An RGB image with a depth and a layer per pixel.
 
     Attributes:
         color: ``[H, W, 3]`` float RGB in [0, 255].
-        depth: ``[H, W]`` camera depth of what each pixel shows.
+        depth: ``[H, W]`` camera depth of what each pixel shows (inf where nothing was drawn).
+        layer: ``[H, W]`` uint8: ``NOTHING``, ``SCENE`` or ``BODY``.
     """
 
     color: Float[np.ndarray, "H W 3"]
     depth: Float[np.ndarray, "H W"]
+    layer: Int[np.ndarray, "H W"]
 
     @classmethod
     def blank(cls, width: int, height: int,
               background: tuple[int, int, int] = (255, 255, 255)) -> Framebuffer:
         color = np.empty((height, width, 3), dtype=np.float64)
         color[:] = background
-        return cls(color, np.full((height, width), np.inf))
+        return cls(color, np.full((height, width), np.inf),
+                   np.full((height, width), NOTHING, dtype=np.uint8))
 
     def copy(self) -> Framebuffer:
-        return Framebuffer(self.color.copy(), self.depth.copy())
+        return Framebuffer(self.color.copy(), self.depth.copy(), self.layer.copy())
 
     @property
     def width(self) -> int:
@@ -186,9 +194,11 @@ class Framebuffer:
         return int(self.color.shape[0])
 
     def draw(self, pixel: Int[np.ndarray, " K"], depth: Float[np.ndarray, " K"],
-             color: Float[np.ndarray, "K 3"], alpha: float = 1.0) -> Int[np.ndarray, " P"]:
+             color: Float[np.ndarray, "K 3"], alpha: float = 1.0,
+             layer: int = SCENE) -> Int[np.ndarray, " P"]:
         """Depth-test fragments (nearest per pixel first), blend the visible ones over the
-        image with ``alpha`` and write their depth. Returns the pixels that changed."""
+        image with ``alpha`` and write their depth and ``layer``. Returns the pixels that
+        changed."""
         win = nearest(pixel, depth)
         pix, z = pixel[win], depth[win]
         flat_depth = self.depth.reshape(-1)
@@ -200,6 +210,7 @@ class Framebuffer:
         else:
             flat_color[pix] = (1.0 - alpha) * flat_color[pix] + alpha * col
         flat_depth[pix] = z
+        self.layer.reshape(-1)[pix] = layer
         return pix
 
     def image(self) -> Int[np.ndarray, "H W 3"]:
@@ -227,6 +238,7 @@ def fill_holes(fb: Framebuffer, min_neighbours: int = 5) -> None:
     fill = ~np.isfinite(fb.depth) & (covered >= min_neighbours)
     fb.depth[fill] = best_depth[fill]
     fb.color[fill] = best_color[fill]
+    fb.layer[fill] = SCENE
 
 
 def draw_mesh(fb: Framebuffer, camera: Camera, vertices: Float[np.ndarray, "V 3"],
@@ -248,17 +260,23 @@ def draw_mesh(fb: Framebuffer, camera: Camera, vertices: Float[np.ndarray, "V 3"
     light /= np.linalg.norm(light)
     shade = ambient + (1.0 - ambient) * np.abs(n @ light)
     col = np.asarray(color, dtype=np.float64)[None, :] * shade[:, None]
-    return fb.draw(frags.pixel, frags.depth, col, alpha=alpha)
+    return fb.draw(frags.pixel, frags.depth, col, alpha=alpha, layer=BODY)
+
+
+def splat_size_px(camera: Camera, depth: Float[np.ndarray, " N"],
+                  size_m: float) -> Float[np.ndarray, " N"]:
+    """On-screen width of splats ``size_m`` wide at ``depth``, clipped to
+    ``[MIN_SPLAT_PX, MAX_SPLAT_PX]``."""
+    return np.clip(size_m * camera.pixel_scale(depth), MIN_SPLAT_PX, MAX_SPLAT_PX)
 
 
 def draw_points(fb: Framebuffer, camera: Camera, points: Float[np.ndarray, "N 3"],
                 colors: Int[np.ndarray, "N 3"], size_m: float,
-                normals: Float[np.ndarray, "N 3"] | None = None,
-                min_px: float = 1.0, max_px: float = 12.0) -> None:
-    """Draw points as squares ``size_m`` wide (in metres, clipped to ``[min_px, max_px]``
-    pixels), shaded by their normals when given."""
+                normals: Float[np.ndarray, "N 3"] | None = None) -> None:
+    """Draw points as squares ``size_m`` wide (``splat_size_px`` on screen), shaded by
+    their normals when given."""
     proj = camera.project(points)
-    size_px = np.clip(size_m * camera.pixel_scale(proj.depth), min_px, max_px)
+    size_px = splat_size_px(camera, proj.depth, size_m)
     frags = splat_points(proj.uv, proj.depth, size_px, fb.width, fb.height,
                          perspective=not camera.orthographic)
     col = np.asarray(colors, dtype=np.float64)

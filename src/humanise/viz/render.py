@@ -2,15 +2,15 @@
 
 The path is a software rasteriser in numpy (``humanise.viz.raster``): no GPU, no display, no
 OpenGL. The static scene is drawn once (points splatted as small squares with a z-buffer,
-the walls between the camera and the room cut away, the ceiling dropped); every frame then
-draws the body's mesh (Lambert-shaded triangles) over a copy of it. PNGs are written with
-Pillow, GIFs with imageio's Pillow plugin and MP4s (H.264) with the ffmpeg binary that the
-``imageio-ffmpeg`` wheel ships.
+without the ceiling and whatever stands between the camera and the body: see
+``humanise.viz.cutaway``); every frame then draws the body's mesh (Lambert-shaded
+triangles) over a copy of it. PNGs are written with Pillow, GIFs with imageio's Pillow
+plugin and MP4s (H.264) with the ffmpeg binary that the ``imageio-ffmpeg`` wheel ships.
 
 Views: ``side`` is a perspective camera looking down 25 degrees on the clip, across its
-main direction of travel (or at the body's front when it hardly moves), from the side away
-from the room's centre; ``top`` is an orthographic camera looking straight down on the whole
-room (x to the right, y up).
+main direction of travel (or at the body's front when it hardly moves), turned by up to a
+few steps of 30 degrees towards the open side of the room (``cutaway.open_side``); ``top``
+is an orthographic camera looking straight down on the whole room (x to the right, y up).
 """
 
 from __future__ import annotations
@@ -27,13 +27,14 @@ from jaxtyping import Float, Int
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
+from humanise.body.skeleton import joint_index
 from humanise.body.types import BodyModel, LevelOfDetail
 from humanise.errors import UserError
 from humanise.io_utils import atomic_path
 from humanise.motion.types import Motion
-from humanise.scene.labels import NYU40_IDS
 from humanise.scene.types import Scene
 from humanise.viz import colors as palette
+from humanise.viz import cutaway
 from humanise.viz.camera import Camera, side_view, top_view
 from humanise.viz.raster import Framebuffer, draw_mesh, draw_points
 
@@ -45,11 +46,8 @@ VIDEO_SUFFIXES = (".mp4", ".gif")
 IMAGE_SUFFIXES = (".png",)
 
 SPLAT_SCALE = 2.5  # splat width / point spacing: closes most gaps of random sampling
-_WALL = NYU40_IDS["wall"]
-_CEILING = NYU40_IDS["ceiling"]
-# Classes that hang on walls: cut away with the wall they are on.
-_ON_WALLS = {NYU40_IDS[n] for n in ("door", "window", "picture", "blinds", "curtain", "mirror",
-                                    "whiteboard", "shower curtain")}
+COVER_FRAMES = 60  # poses that give the body's screen cover for the cut-away
+_NECK = joint_index("neck")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -61,7 +59,8 @@ class RenderOptions:
         height: image height in pixels.
         view: ``side`` (perspective, across the motion) or ``top`` (orthographic, whole room).
         lod: body mesh: ``proxy`` (the backend's low-resolution mesh) or ``full``.
-        cut_walls: drop the ceiling and the walls between the camera and the room.
+        cut_walls: cut away the ceiling and what stands between the camera and the body
+            (``humanise.viz.cutaway``), and look from the open side.
         point_size: splat width of a scene point in metres (default: from the scene's
             sampling density).
         background: RGB of pixels that show nothing.
@@ -136,43 +135,6 @@ def point_spacing(scene: Scene) -> float:
     return float(np.median(dist[:, 1]))
 
 
-def cut_mask(scene: Scene, forward: Float[np.ndarray, " 3"] | None) -> np.ndarray:
-    """Points to keep: all but the ceiling and, for a camera looking along ``forward``
-    (None: straight down), the walls on the camera's side of the room and what hangs on them.
-    """
-    semantic = np.asarray(scene.semantic_ids)
-    keep = semantic != _CEILING
-    for obj in scene.objects:
-        if obj.label == "ceiling":
-            keep[obj.point_indices] = False
-    if forward is None or scene.num_points == 0:
-        return keep
-    d = np.asarray(forward, dtype=np.float64)[:2]
-    if np.linalg.norm(d) < 1e-6:
-        return keep
-    d /= np.linalg.norm(d)
-    points = np.asarray(scene.points, dtype=np.float64)
-    center = (points.min(0) + points.max(0)) / 2
-    along = (points[:, :2] - center[:2]) @ d
-    reach = max(float(-along.min()), 1e-6)
-    walls = [o for o in scene.objects if (o.nyu40 == _WALL or o.label == "wall")
-             and len(o.point_indices)]
-    cut = np.zeros(scene.num_points, dtype=bool)
-    for wall in walls:
-        if float(along[wall.point_indices].mean()) < -0.3 * reach:
-            cut[wall.point_indices] = True
-    loose = (semantic == _WALL) & (np.asarray(scene.instance_ids) == 0)
-    cut |= loose & (along < -0.5 * reach)
-    if cut.any():
-        tree = cKDTree(points[cut])
-        for obj in scene.objects:
-            if obj.nyu40 in _ON_WALLS and len(obj.point_indices):
-                dist, _ = tree.query(np.asarray(obj.center, dtype=np.float64))
-                if dist < 0.25:
-                    cut[obj.point_indices] = True
-    return keep & ~cut
-
-
 def _facing(motion: Motion, frame: int) -> np.ndarray:
     """The body's front (horizontal unit vector) at ``frame``: rest front is -y."""
     front = Rotation.from_rotvec(motion.global_orient[frame].astype(np.float64)).apply(
@@ -182,29 +144,31 @@ def _facing(motion: Motion, frame: int) -> np.ndarray:
     return front / norm if norm > 1e-6 else np.array([0.0, -1.0, 0.0])
 
 
-def view_direction(motion: Motion, joints: Float[np.ndarray, "T J 3"],
-                   scene: Scene | None) -> np.ndarray:
-    """Horizontal viewing direction of the side view (see the module docstring)."""
+def _across(along: np.ndarray) -> np.ndarray:
+    return np.array([-along[1], along[0]]) / max(float(np.linalg.norm(along[:2])), 1e-9)
+
+
+def preferred_direction(motion: Motion,
+                        joints: Float[np.ndarray, "T J 3"]) -> tuple[np.ndarray, bool]:
+    """The side view's preferred horizontal viewing direction, and whether its opposite is
+    as good: at the body's front in the anchor pose for sit and stand up, across the body
+    lying down, across the main direction of travel otherwise (at the body's front when it
+    hardly moves)."""
+    anchor = joints[motion.anchor_frame]
+    if motion.action == "lie_down":
+        return _across(anchor[_NECK, :2] - anchor[0, :2]), True
     pelvis = joints[:, 0, :2]
-    spread = pelvis - pelvis.mean(0)
-    if np.ptp(pelvis, axis=0).max() < 0.3:
-        return -_facing(motion, motion.anchor_frame)  # look at the body's front
-    _, _, vt = np.linalg.svd(spread, full_matrices=False)
-    travel = vt[0]
-    direction = np.array([-travel[1], travel[0], 0.0])
-    if scene is not None and scene.num_points:
-        room = (scene.points.min(0) + scene.points.max(0))[:2] / 2
-        # The camera sits at -direction from the clip: on the side away from the room centre.
-        if float(direction[:2] @ (room - pelvis.mean(0))) < 0:
-            direction = -direction
-    return direction
+    if motion.action in ("sit", "stand_up") or np.ptp(pelvis, axis=0).max() < 0.3:
+        return -_facing(motion, motion.anchor_frame)[:2], False
+    _, _, vt = np.linalg.svd(pelvis - pelvis.mean(0), full_matrices=False)
+    return _across(vt[0]), True
 
 
 class MotionRenderer:
     """Renders one motion in one scene, frame by frame or as a strip of poses.
 
     The body is posed once for all frames; the scene (with ``weights`` as colours, if given)
-    is drawn once per camera.
+    is cut away (``humanise.viz.cutaway``) and drawn once per camera.
     """
 
     def __init__(self, scene: Scene, motion: Motion, model: BodyModel,
@@ -218,39 +182,72 @@ class MotionRenderer:
         self.joints = posed.joints
         self.faces = np.asarray(model.proxy_faces if options.lod == "proxy" else model.faces,
                                 dtype=np.int64)
+        # The cut-away needs only the silhouette: the proxy's, with a tenth of the triangles.
+        self.proxy = (self.vertices if options.lod == "proxy"
+                      else pose(motion, model, "proxy").vertices,
+                      np.asarray(model.proxy_faces, dtype=np.int64))
         self.colors = scene_colors(scene, weights)
+        self.splat_m = options.point_size if options.point_size is not None else (
+            SPLAT_SCALE * point_spacing(scene))
+        body_top = float(self.vertices[..., 2].max())
+        self.ceiling = cutaway.ceiling(scene, body_top) if options.cut_walls else np.zeros(
+            scene.num_points, dtype=bool)
         self.camera = self._camera()
+        self.kept = self._kept()
         self._background = self._draw_scene()
 
     def _camera(self) -> Camera:
         o = self.options
-        body_low = self.vertices.reshape(-1, 3).min(0)
-        body_high = self.vertices.reshape(-1, 3).max(0)
+        body = self.vertices.reshape(-1, 3)
+        low, high = body.min(0), body.max(0)
+        rest = np.asarray(self.scene.points)[~self.ceiling]
         if o.view == "top":
-            low, high = body_low, body_high
-            if self.scene.num_points:
-                kept = self.scene.points[cut_mask(self.scene, None)]
-                if len(kept):
-                    low, high = np.minimum(low, kept.min(0)), np.maximum(high, kept.max(0))
+            if len(rest):
+                low, high = np.minimum(low, rest.min(0)), np.maximum(high, rest.max(0))
             return top_view(low, high, o.width, o.height)
         pad = np.array([0.4, 0.4, 0.0])
-        low = np.minimum(body_low - pad, [np.inf, np.inf, 0.0])
-        high = body_high + pad + np.array([0.0, 0.0, 0.15])
-        direction = view_direction(self.motion, self.joints, self.scene)
-        return side_view(low, high, direction, o.width, o.height)
+        low = np.minimum(low - pad, [np.inf, np.inf, 0.0])
+        high = high + pad + np.array([0.0, 0.0, 0.15])
+
+        def camera_for(direction: np.ndarray) -> Camera:
+            return side_view(low, high, direction, o.width, o.height)
+
+        direction, symmetric = preferred_direction(self.motion, self.joints)
+        if o.cut_walls and len(rest):
+            direction = cutaway.open_side(rest, *self.proxy, direction, symmetric, camera_for)
+        return camera_for(direction)
+
+    def _kept(self) -> np.ndarray:
+        """``[N]`` bool: the scene points drawn (all of them unless ``cut_walls``)."""
+        keep = ~self.ceiling
+        if not self.options.cut_walls or not keep.any():
+            return keep
+        frames = np.unique(np.rint(np.linspace(0, self.num_frames - 1,
+                                               min(self.num_frames, COVER_FRAMES))).astype(int))
+        index = np.flatnonzero(keep)
+        vertices, faces = self.proxy
+        near, hiding = cutaway.cut_away(self.camera, self.scene.points[index], vertices[frames],
+                                        faces, self.splat_m)
+        keep[index[near | hiding]] = False
+        return keep
 
     def _draw_scene(self) -> Framebuffer:
-        o = self.options
-        fb = Framebuffer.blank(o.width, o.height, o.background)
-        if self.scene.num_points == 0:
-            return fb
-        forward = None if o.view == "top" else self.camera.forward
-        keep = cut_mask(self.scene, forward) if o.cut_walls else np.ones(
-            self.scene.num_points, dtype=bool)
-        size = o.point_size if o.point_size is not None else SPLAT_SCALE * point_spacing(self.scene)
-        normals = None if self.scene.normals is None else self.scene.normals[keep]
-        draw_points(fb, self.camera, self.scene.points[keep], self.colors[keep], size, normals)
+        fb = Framebuffer.blank(self.options.width, self.options.height, self.options.background)
+        if self.kept.any():
+            keep = self.kept
+            normals = None if self.scene.normals is None else self.scene.normals[keep]
+            draw_points(fb, self.camera, self.scene.points[keep], self.colors[keep],
+                        self.splat_m, normals)
         return fb
+
+    def layers(self, times: Iterable[int], with_scene: bool = True) -> Int[np.ndarray, "H W"]:
+        """``[H, W]`` uint8: what each pixel shows (``raster.NOTHING``, ``SCENE`` or
+        ``BODY``) with the poses at ``times`` drawn over the scene, or alone."""
+        o = self.options
+        fb = self._background.copy() if with_scene else Framebuffer.blank(o.width, o.height)
+        for t in times:
+            draw_mesh(fb, self.camera, self.vertices[t], self.faces, o.body_color)
+        return fb.layer
 
     @property
     def num_frames(self) -> int:
@@ -273,16 +270,21 @@ class MotionRenderer:
                       disable=not progress, leave=False):
             yield self.frame(t)
 
+    def strip_times(self, count: int) -> Int[np.ndarray, " K"]:
+        """The frames of a strip of ``count`` poses: spread evenly, first and last included."""
+        count = max(1, min(count, self.num_frames))
+        return np.unique(np.rint(np.linspace(0, self.num_frames - 1, count)).astype(int))
+
     def strip(self, count: int) -> Int[np.ndarray, "H W 3"]:
         """``count`` poses spread evenly over the clip in one picture (the first and last
-        included): earlier poses pale and translucent, later ones in full colour."""
+        included): earlier poses pale and translucent, later ones in full colour and on top."""
         fb = self._background.copy()
-        count = max(1, min(count, self.num_frames))
-        times = np.unique(np.rint(np.linspace(0, self.num_frames - 1, count)).astype(int))
+        times = self.strip_times(count)
         pale = tuple(int(0.35 * c + 0.65 * 235) for c in self.options.body_color)
         shades = palette.gradient(pale, self.options.body_color, len(times))  # type: ignore[arg-type]
         alphas = np.linspace(0.45, 1.0, len(times)) if len(times) > 1 else np.ones(1)
         for t, shade, alpha in zip(times, shades, alphas, strict=True):
+            fb.depth[:] = self._background.depth  # later poses paint over earlier ones
             draw_mesh(fb, self.camera, self.vertices[t], self.faces, shade, alpha=float(alpha))
         return fb.image()
 
