@@ -40,7 +40,7 @@ def test_library_writes_every_action_and_resumes(tmp_path):
     assert (folder / "walk_00001.npz").stat().st_mtime_ns == before
     # the rewritten clip is the same clip: seeds make the library reproducible
     rewritten = load_motion(folder / "sit_00000.npz")
-    from humanise.motion.procedural import procedural
+    from humanise.motion.generators import procedural
 
     np.testing.assert_allclose(rewritten.trans, procedural("sit", 0).trans, atol=1e-6)
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from humanise.body.skeleton import joint_index
+from humanise.motion.generators import GENERATORS, procedural
+from humanise.motion.generators.contact import region_vertices
 from humanise.motion.measures import measure, pose
-from humanise.motion.procedural import GENERATORS, procedural
-from humanise.motion.procedural.contact import region_vertices
 
 SEEDS = range(8)
 ACTIONS = ("walk", "sit", "stand_up", "lie_down")

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from humanise.scene import ROOM_TYPES, procedural
-from humanise.scene.procedural import SITTABLE
-from humanise.scene.procedural.sampling import points_in_polygon
+from humanise.scene.rooms import SITTABLE
+from humanise.scene.rooms.sampling import points_in_polygon
 from humanise.scene.surfaces import support_height
 
 SEEDS = range(6)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from humanise.scene.labels import LabelMap
-from humanise.scene.procedural import furniture as kit
-from humanise.scene.procedural.sampling import sample_box_surfaces
+from humanise.scene.rooms import furniture as kit
+from humanise.scene.rooms.sampling import sample_box_surfaces
 from humanise.scene.types import Scene, SceneObject
 
 

@@ -11,10 +11,10 @@ from scipy.spatial import cKDTree
 
 from humanise.data import open_dataset
 from humanise.errors import UserError
+from humanise.motion.generators import procedural
 from humanise.motion.measures import pose
-from humanise.motion.procedural import procedural
 from humanise.scene.normalise import FLOOR
-from humanise.scene.procedural import furniture as kit
+from humanise.scene.rooms import furniture as kit
 from humanise.scene.surfaces import resting_on
 from humanise.synth.align import AlignConfig, evaluate, prepare_scene
 from humanise.synth.fitted import Fit, clip_seed, plan_scene

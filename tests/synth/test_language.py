@@ -12,7 +12,7 @@ import pytest
 from humanise.errors import UserError
 from humanise.scene import ROOM_TYPES, procedural
 from humanise.scene.labels import LabelMap
-from humanise.scene.procedural import LIEABLE, SITTABLE
+from humanise.scene.rooms import LIEABLE, SITTABLE
 from humanise.scene.types import Scene, SceneObject
 from humanise.synth.language import (
     ACTION_PHRASES,

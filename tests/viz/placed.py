@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from humanise.motion import Motion
-from humanise.motion.procedural import procedural
+from humanise.motion.generators import procedural
 from humanise.scene.surfaces import support_height
 from humanise.scene.types import Scene
 from humanise.synth.align import AlignConfig, choose, evaluate, prepare_scene

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from humanise.scene import load, procedural
-from humanise.scene.procedural import furniture as kit
+from humanise.scene.rooms import furniture as kit
 from humanise.viz import cutaway
 from humanise.viz.raster import BODY
 from humanise.viz.render import MotionRenderer, RenderOptions

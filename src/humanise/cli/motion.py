@@ -21,8 +21,8 @@ from humanise.cli.options import (
     output_file,
     seed,
 )
+from humanise.motion.types import ACTIONS
 
-ACTIONS = ("walk", "sit", "stand_up", "lie_down")
 MAX_LIBRARY = 100_000  # clips per action
 
 
@@ -145,7 +145,7 @@ def _procedural(action: str, clip_seed: int, model, style: dict[str, Any]):
     """A procedural clip; bad style values (a ``ValueError`` of the generator, or a clip
     that comes out non-finite) are the user's error."""
     from humanise.errors import UserError
-    from humanise.motion.procedural import procedural
+    from humanise.motion.generators import procedural
 
     try:
         motion = procedural(action, clip_seed, model=model, **style)

@@ -20,7 +20,7 @@ MAX_POINTS_PER_M2 = 20_000.0  # 0.7 cm spacing; denser samplings run out of memo
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from humanise.scene.procedural import ROOM_TYPES
+    from humanise.scene.rooms import ROOM_TYPES
 
     parser = subparsers.add_parser("scene", help="make, inspect and convert scenes",
                                    description="Make, inspect and convert scenes.")

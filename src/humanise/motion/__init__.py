@@ -24,8 +24,8 @@ __all__ = ["ACTIONS", "ANCHOR_FRAME", "DEFAULT_FPS", "Motion", "load", "load_mot
 
 
 def procedural(action: str, seed: int, **kwargs: object) -> Motion:
-    """A procedural clip (see ``humanise.motion.procedural.procedural``)."""
-    from humanise.motion.procedural import procedural as make
+    """A procedural clip (see ``humanise.motion.generators.procedural``)."""
+    from humanise.motion.generators import procedural as make
 
     return make(action, seed, **kwargs)  # type: ignore[arg-type]
 

@@ -20,7 +20,7 @@ from humanise.errors import UserError
 from humanise.scene.io import load_scene, save_scene
 from humanise.scene.labels import NYU40_IDS, NYU40_NAMES, LabelMap
 from humanise.scene.normalise import downsample, floor_height, normalise
-from humanise.scene.procedural import ROOM_TYPES, procedural
+from humanise.scene.rooms import ROOM_TYPES, procedural
 from humanise.scene.types import Scene, SceneObject
 
 SCANNET_MESH = "_vh_clean_2.ply"

@@ -120,7 +120,7 @@ def prepare_scene_file(item: Item, out: Path, points_per_m2: float) -> Path:
 
 def prepare_motion_file(item: Item, out: Path, model: BodyModel, rule: CollisionRule) -> Path:
     from humanise.motion import load, load_motion, save_motion
-    from humanise.motion.procedural import procedural
+    from humanise.motion.generators import procedural
     from humanise.motion.types import check_body
     from humanise.synth.fitted import Fit
     from humanise.synth.prepared import prepare_motion, save_prepared

@@ -2,7 +2,7 @@
 
 To add an action: write a module with a spec (usable targets, anchor frame, placements,
 contact test, fitting, verbs) and ``register`` it here; its procedural generator goes into
-``humanise.motion.procedural.GENERATORS``.
+``humanise.motion.generators.GENERATORS``.
 """
 
 from __future__ import annotations

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from humanise.scene.procedural.furniture import BUILDERS
-from humanise.scene.procedural.layout import Layout
+from humanise.scene.rooms.furniture import BUILDERS
+from humanise.scene.rooms.layout import Layout
 
 
 def _build(layout: Layout, label: str):

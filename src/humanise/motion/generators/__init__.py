@@ -15,13 +15,13 @@ from typing import Any
 import numpy as np
 
 from humanise.body.types import BodyModel
+from humanise.motion.generators.contact import settle
+from humanise.motion.generators.lie import plan_lie_down
+from humanise.motion.generators.rig import PosePlan, assemble
+from humanise.motion.generators.sit import plan_sit, plan_stand_up
+from humanise.motion.generators.style import StyleSampler, sample_betas
+from humanise.motion.generators.walk import plan_walk
 from humanise.motion.ik import Rig
-from humanise.motion.procedural.contact import settle
-from humanise.motion.procedural.lie import plan_lie_down
-from humanise.motion.procedural.rig import PosePlan, assemble
-from humanise.motion.procedural.sit import plan_sit, plan_stand_up
-from humanise.motion.procedural.style import StyleSampler, sample_betas
-from humanise.motion.procedural.walk import plan_walk
 from humanise.motion.types import DEFAULT_FPS, Motion
 
 Planner = Callable[[Rig, StyleSampler, float], tuple[PosePlan, dict[str, Any]]]

@@ -16,7 +16,7 @@ import torch
 
 from humanise.body.regions import regions
 from humanise.body.types import BodyModel
-from humanise.motion.procedural.rig import PosePlan
+from humanise.motion.generators.rig import PosePlan
 from humanise.motion.types import Motion
 
 CONTACT_BAND = 0.02  # vertices within this of the lowest one form the contact patch

@@ -10,9 +10,9 @@ from scipy.ndimage import maximum_filter1d, uniform_filter1d
 from scipy.spatial.transform import Rotation
 
 from humanise.body.skeleton import NUM_JOINTS, joint_index
+from humanise.motion.generators.curves import rot_x, slerp_matrices
+from humanise.motion.generators.feet import FootTrack
 from humanise.motion.ik import REACH_MARGIN, Rig, leg_ik
-from humanise.motion.procedural.curves import rot_x, slerp_matrices
-from humanise.motion.procedural.feet import FootTrack
 from humanise.motion.retarget import minimal_rotation
 from humanise.motion.types import Motion
 

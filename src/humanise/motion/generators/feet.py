@@ -12,8 +12,8 @@ import dataclasses
 
 import numpy as np
 
+from humanise.motion.generators.curves import heading_rotation, rot_x, smoothstep
 from humanise.motion.ik import FootGeometry
-from humanise.motion.procedural.curves import heading_rotation, rot_x, smoothstep
 
 
 @dataclasses.dataclass(frozen=True)

@@ -14,8 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from humanise.motion.ik import Rig
-from humanise.motion.procedural.curves import (
+from humanise.motion.generators.curves import (
     bump,
     heading_rotation,
     keyframes,
@@ -23,10 +22,11 @@ from humanise.motion.procedural.curves import (
     rot_y,
     rot_z,
 )
-from humanise.motion.procedural.feet import Placement, Step, foot_track
-from humanise.motion.procedural.rig import LegPlan, PosePlan
-from humanise.motion.procedural.style import StyleSampler
-from humanise.motion.procedural.upper_body import arm_directions, neck_head, spine_locals
+from humanise.motion.generators.feet import Placement, Step, foot_track
+from humanise.motion.generators.rig import LegPlan, PosePlan
+from humanise.motion.generators.style import StyleSampler
+from humanise.motion.generators.upper_body import arm_directions, neck_head, spine_locals
+from humanise.motion.ik import Rig
 
 MAX_SECONDS = 4.0
 MIN_DISTANCE = 1.2

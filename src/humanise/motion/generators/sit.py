@@ -14,13 +14,13 @@ import dataclasses
 
 import numpy as np
 
+from humanise.motion.generators.contact import ContactTarget
+from humanise.motion.generators.curves import bump, heading_rotation, keyframes, ramp, rot_x
+from humanise.motion.generators.feet import Placement, Step, foot_track
+from humanise.motion.generators.rig import LegPlan, PosePlan
+from humanise.motion.generators.style import StyleSampler
+from humanise.motion.generators.upper_body import arm_directions, neck_head, spine_locals
 from humanise.motion.ik import Rig
-from humanise.motion.procedural.contact import ContactTarget
-from humanise.motion.procedural.curves import bump, heading_rotation, keyframes, ramp, rot_x
-from humanise.motion.procedural.feet import Placement, Step, foot_track
-from humanise.motion.procedural.rig import LegPlan, PosePlan
-from humanise.motion.procedural.style import StyleSampler
-from humanise.motion.procedural.upper_body import arm_directions, neck_head, spine_locals
 
 SEAT_OFFSET_GUESS = 0.1  # pelvis joint above the seat surface before contact correction
 FACING = -np.pi / 2  # the clip faces -y

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from humanise.motion.procedural.curves import rot_x, rot_y, rot_z
+from humanise.motion.generators.curves import rot_x, rot_y, rot_z
 
 
 def spine_locals(flexion: np.ndarray, lateral: np.ndarray | float = 0.0,

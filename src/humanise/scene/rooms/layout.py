@@ -7,13 +7,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from humanise.scene.procedural.furniture import Furniture
-from humanise.scene.procedural.geometry2d import (
+from humanise.scene.rooms.furniture import Furniture
+from humanise.scene.rooms.geometry2d import (
     convex_overlap,
     rectangle,
     rectangle_inside_polygon,
 )
-from humanise.scene.procedural.room import Room
+from humanise.scene.rooms.room import Room
 
 GAP = 0.05  # minimum distance between two footprints
 WALL_GAP = 0.03

@@ -6,11 +6,11 @@ import numpy as np
 
 from humanise.errors import UserError
 from humanise.scene.labels import LabelMap
-from humanise.scene.procedural.furniture import SITTABLE
-from humanise.scene.procedural.layout import Layout, Placed
-from humanise.scene.procedural.recipes import RECIPES, ROOM_TYPES
-from humanise.scene.procedural.room import Room, make_room
-from humanise.scene.procedural.sampling import sample_box_surfaces, sample_floor, sample_wall
+from humanise.scene.rooms.furniture import SITTABLE
+from humanise.scene.rooms.layout import Layout, Placed
+from humanise.scene.rooms.recipes import RECIPES, ROOM_TYPES
+from humanise.scene.rooms.room import Room, make_room
+from humanise.scene.rooms.sampling import sample_box_surfaces, sample_floor, sample_wall
 from humanise.scene.types import Scene, SceneObject
 
 GENERATOR_VERSION = 1
@@ -48,7 +48,7 @@ def procedural(seed: int, room_type: str | None = None,
     scene = _assemble(room, layout.placed, rng, points_per_m2)
     scene.scene_id = f"procedural_{seed:06d}"
     scene.source = f"procedural:{seed}"
-    scene.meta = {"generator": "humanise.scene.procedural", "version": GENERATOR_VERSION,
+    scene.meta = {"generator": "humanise.scene.rooms", "version": GENERATOR_VERSION,
                   "seed": int(seed), "room_type": room_type, "points_per_m2": points_per_m2,
                   "room_polygon": room.polygon.round(4).tolist(), "room_height": room.height}
     return scene

@@ -13,9 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from humanise.motion.ik import Rig
-from humanise.motion.procedural.contact import ContactTarget
-from humanise.motion.procedural.curves import (
+from humanise.motion.generators.contact import ContactTarget
+from humanise.motion.generators.curves import (
     bump,
     heading_rotation,
     keyframes,
@@ -23,10 +22,11 @@ from humanise.motion.procedural.curves import (
     rot_x,
     slerp_matrices,
 )
-from humanise.motion.procedural.rig import LegPlan, PosePlan
-from humanise.motion.procedural.sit import FACING, _feet, _stand_z, seated_geometry
-from humanise.motion.procedural.style import StyleSampler
-from humanise.motion.procedural.upper_body import arm_directions, neck_head, spine_locals
+from humanise.motion.generators.rig import LegPlan, PosePlan
+from humanise.motion.generators.sit import FACING, _feet, _stand_z, seated_geometry
+from humanise.motion.generators.style import StyleSampler
+from humanise.motion.generators.upper_body import arm_directions, neck_head, spine_locals
+from humanise.motion.ik import Rig
 
 # supine, head towards +x or -x: columns are the body's left, back and up axes in the world
 _SUPINE = {
