@@ -10,10 +10,16 @@ from humanise.scene.types import Scene, SceneObject
 _STRUCTURE = frozenset({"wall", "floor", "ceiling"})
 
 
+TOP_CELL = 0.03  # metres: the grid on which an object's top is seen from above
+
+
 def support_height(scene: Scene, obj: SceneObject, bin_size: float = 0.02) -> float | None:
-    """The height of the object's largest upward-facing surface (a seat, a mattress, a
-    table top): the most populated height bin among its points whose normal points up, or
-    among all its points when the scene has no normals. None for an object with no points."""
+    """The height of the object's largest exposed upward surface (a seat, a mattress, a
+    table top): seen from above on a ``TOP_CELL`` grid, each cell's topmost point (among
+    the points whose normal points up, when the scene has normals), then the most covered
+    height over three neighbouring bins (a cushion's top is curved). A surface under
+    cushions or a mattress, however large, is covered and does not count. None for an
+    object with no points."""
     if len(obj.point_indices) == 0:
         return None
     points = scene.points[obj.point_indices].astype(np.float64)
@@ -21,14 +27,19 @@ def support_height(scene: Scene, obj: SceneObject, bin_size: float = 0.02) -> fl
         up = scene.normals[obj.point_indices, 2] > 0.9
         if up.sum() >= 10:
             points = points[up]
-    z = points[:, 2]
-    z = z[z > obj.bottom_z + 0.05] if (z > obj.bottom_z + 0.05).sum() >= 10 else z
-    edges = np.arange(z.min(), z.max() + bin_size, bin_size)
-    counts, edges = np.histogram(z, bins=edges) if len(edges) > 1 else (np.array([len(z)]),
-                                                                         np.array([z.min()] * 2))
-    k = int(np.argmax(counts))
-    in_bin = z[(z >= edges[k]) & (z <= edges[k + 1])]
-    return float(np.median(in_bin))
+    above_base = points[:, 2] > obj.bottom_z + 0.05
+    if above_base.sum() >= 10:
+        points = points[above_base]
+    cells = np.floor(points[:, :2] / TOP_CELL).astype(np.int64)
+    order = np.lexsort((-points[:, 2], cells[:, 1], cells[:, 0]))  # by cell, highest first
+    first = np.r_[True, (np.diff(cells[order], axis=0) != 0).any(axis=1)]
+    z = points[order[first], 2]  # the top of each cell
+    edges = np.arange(z.min(), z.max() + 2 * bin_size, bin_size)
+    counts, edges = np.histogram(z, bins=edges)
+    window = np.convolve(counts, np.ones(3), mode="same")
+    k = int(np.argmax(window))
+    lo, hi = edges[max(k - 1, 0)], edges[min(k + 2, len(edges) - 1)]
+    return float(np.median(z[(z >= lo) & (z <= hi)]))
 
 
 RESTING_GAP = 0.05  # metres: a resting object's bottom is this close to the surface under it
