@@ -141,8 +141,9 @@ def test_output_and_size_checks(tmp_path):
 def test_scene_specs():
     scene = load_scene_spec("procedural:3", points_per_m2=100)
     assert scene.source == "procedural:3" and scene.num_points > 0
-    with pytest.raises(UserError, match="procedural:SEED"):
-        load_scene_spec("procedural:x")
+    for bad in ("procedural:x", "procedural:-1", "procedural:"):
+        with pytest.raises(UserError, match="procedural:SEED"):
+            load_scene_spec(bad)
     with pytest.raises(UserError, match="not found"):
         load_scene_spec("/nonexistent/scene.npz")
 

@@ -5,13 +5,13 @@ Each reader raises ``UserError`` (one line naming the file and the problem) for 
 
 from __future__ import annotations
 
-import zipfile
 from pathlib import Path
 
 import numpy as np
 from jaxtyping import Float
 
 from humanise.errors import UserError
+from humanise.io_utils import read_npy
 from humanise.motion.types import Motion
 from humanise.scene.types import Scene
 
@@ -29,11 +29,10 @@ def load_scene_spec(spec: str | Path, points_per_m2: float | None = None) -> Sce
         from humanise.scene import procedural
 
         seed_text = text[len(PROCEDURAL_PREFIX):]
-        try:
-            seed = int(seed_text)
-        except ValueError:
-            raise UserError(f"bad scene {text!r}: expected procedural:SEED with an integer "
-                            "seed") from None
+        if not seed_text.isdigit():
+            raise UserError(f"bad scene {text!r}: expected procedural:SEED with a seed of 0 "
+                            "or more")
+        seed = int(seed_text)
         if points_per_m2 is None:
             return procedural(seed)
         return procedural(seed, points_per_m2=points_per_m2)
@@ -60,12 +59,7 @@ def load_weights(path: str | Path, num_points: int) -> Float[np.ndarray, " N"]:
     path = Path(path)
     if path.suffix.lower() != ".npy":
         raise UserError("attention weights must be a .npy file", path)
-    if not path.is_file():
-        raise UserError("no such file", path)
-    try:
-        weights = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, zipfile.BadZipFile) as err:
-        raise UserError(f"not a readable .npy file ({err})", path) from None
+    weights = read_npy(path, "attention weights file")  # sizes checked before loading
     if weights.ndim == 2 and weights.shape[1] == 1:
         weights = weights[:, 0]
     if weights.ndim != 1 or not np.issubdtype(weights.dtype, np.number):
