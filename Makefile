@@ -47,7 +47,7 @@ demo: install
 	  $(BIN)/humanise render --scene out/demo/scene.npz --motion out/demo/$$action.npz \
 	    --strip 6 --out out/demo/$$action.png || exit 1; \
 	done
-	$(BIN)/humanise synth --scenes procedural:6 --motions procedural:4 --workers 2 \
+	$(BIN)/humanise synth --scenes procedural:6 --motions procedural:6 --workers 2 \
 	  --out out/demo/dataset
 	$(BIN)/humanise data report out/demo/dataset
 

@@ -148,7 +148,7 @@ def training_size(scenes: int, per_action: int, per_pair: int, workers: int) -> 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--scenes", type=int, default=16)
-    parser.add_argument("--motions", type=int, default=4,
+    parser.add_argument("--motions", type=int, default=6,
                         help="N of procedural:N (fitted clips per action and scene)")
     parser.add_argument("--per-pair", type=int, default=1, help="samples per fitted target")
     parser.add_argument("--training-size", type=int, metavar="SCENES",

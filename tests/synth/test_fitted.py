@@ -71,7 +71,7 @@ def test_every_usable_target_gets_a_clip_and_no_two_targets_share_one():
         assert again == plan  # seeded
 
 
-@pytest.fixture(scope="module", params=[0, 3])
+@pytest.fixture(scope="module", params=[0, 3, 7])
 def embedded(request, tmp_path_factory):
     out = tmp_path_factory.mktemp("embedded") / f"seed{request.param}"
     config = SynthConfig(scenes="procedural:5", motions="procedural:1", seed=request.param,

@@ -36,7 +36,15 @@ def run_report(args: argparse.Namespace) -> int:
           f"{result['motions']} motions; per action {result['counts']['action']}; per split "
           f"{result['counts']['split']}")
     for key, stats in result["quality"].items():
-        print(f"  {key:>22}: mean {stats['mean']:.4f}  median {stats['median']:.4f}  "
+        print(f"  {key:>26}: mean {stats['mean']:.4f}  median {stats['median']:.4f}  "
               f"p95 {stats['p95']:.4f}")
+    shares = {a: f"{y['share']:.0%}" for a, y in result["yield"].items() if y["share"] is not None}
+    if shares:
+        print(f"usable (target, action) pairs with a sample: {shares}")
+    worst = [w for w in result["worst_samples"] if w["nontarget_penetration_rate"] > 0]
+    if worst:
+        print(f"worst non-target penetration: {worst[0]['sample_id']} "
+              f"({worst[0]['nontarget_penetration_rate']:.0%} of frames); open it with "
+              f"humanise view --data {args.path} --sample {worst[0]['sample_id']}")
     print(f"wrote {args.path / 'report'}")
     return 0

@@ -21,7 +21,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "(HUMANISE's dataset pipeline). Work is split into (scene, motion) "
                     "pairs, each written atomically: a re-run with the same options resumes. "
                     "The output is identical for any --workers and either --backend.",
-        epilog="example: humanise synth --scenes procedural:20 --motions procedural:4 "
+        epilog="example: humanise synth --scenes procedural:20 --motions procedural:6 "
                "--out data/demo")
     parser.add_argument("--scenes", required=True,
                         help="folder of scenes (.npz, .glb/.gltf, .ply, ScanNet folders) or "
