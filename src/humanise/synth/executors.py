@@ -1,9 +1,9 @@
 """Where synthesis tasks run: this process, local worker processes, or a Ray cluster.
 
 All three take ``submit(fn, *args)`` and give back results with ``completed(handles)``, in
-the order they finish. Workers are started first, so they come up while the main process
-prepares its share of the inputs (the motions, which need the body model); they import
-numpy-level modules only.
+the order they finish. Workers are started first. The tasks that make clips load the body
+model (torch, anny) in the worker, once; the alignment tasks need numpy-level modules
+only.
 """
 
 from __future__ import annotations

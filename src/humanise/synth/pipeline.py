@@ -128,20 +128,22 @@ def synthesize(config: SynthConfig, out: Path, *, workers: int = 1, backend: str
         if previous and previous.get("config") != config_dict:
             raise UserError("the folder holds a dataset made with another config; use a "
                             "new --out or the same options to resume", manifest_path)
+    from humanise.body import BACKENDS as BODIES
+
+    if config.body_backend not in BODIES:
+        raise UserError(f"unknown body backend {config.body_backend!r}; choose one of "
+                        f"{', '.join(BODIES)}")
     import torch
 
-    from humanise import body
-
-    # the clips are posed here on one torch thread: the same floats whatever the worker
-    # count or machine, and no threads spinning against the workers
+    # the clips are posed on one torch thread, in the workers or (one worker) here: the
+    # same floats whatever the worker count or machine
     threads = torch.get_num_threads()
-    torch.set_num_threads(1)
     fresh = not out.exists()
     try:
         run = executor(backend, workers, ray_address)
         try:
-            return _synthesize(config, config_dict, out, run, body.load(config.body_backend),
-                               progress, on_result, previous.get("checksums") or {})
+            return _synthesize(config, config_dict, out, run, progress, on_result,
+                               previous.get("checksums") or {})
         finally:
             run.close()
     except UserError:
@@ -152,12 +154,11 @@ def synthesize(config: SynthConfig, out: Path, *, workers: int = 1, backend: str
         torch.set_num_threads(threads)
 
 
-def _synthesize(config: SynthConfig, config_dict: dict, out: Path, run: Any, model: Any,
-                progress: bool, on_result: Callable[[dict], None] | None,
-                checksums: dict[str, str]) -> dict:
+def _synthesize(config: SynthConfig, config_dict: dict, out: Path, run: Any, progress: bool,
+                on_result: Callable[[dict], None] | None, checksums: dict[str, str]) -> dict:
     per_action = fitted_per_action(config.motions)
     inputs = prepare_inputs(scene_items(config.scenes), motion_items(config.motions), out,
-                            model, config.points_per_m2, config.align.rule, run,
+                            config.body_backend, config.points_per_m2, config.align.rule, run,
                             None if per_action is None else (config.seed, per_action),
                             progress)
     scenes, motions, bad = inputs.scenes, inputs.motions, inputs.bad

@@ -190,42 +190,62 @@ class Inputs:
     fitted: dict[str, int]  # ... of them with a fitted clip
 
 
-def prepare_inputs(scenes: list[Item], motions: list[Item], out: Path, model: BodyModel,
+_MODELS: dict[str, BodyModel] = {}
+
+
+def motion_input(item: Item, out: Path, backend: str, rule: CollisionRule) -> dict:
+    """Make one clip's files (a worker task): ``{"id"}``, with ``"bad"`` when it cannot be.
+    The worker loads the body model once and poses on one torch thread, so the floats are
+    the same whichever worker, or how many, made the clip."""
+    import torch
+
+    torch.set_num_threads(1)  # every time: a caller's process may have changed it since
+    try:
+        if backend not in _MODELS:
+            from humanise import body
+
+            _MODELS[backend] = body.load(backend)
+        prepare_motion_file(item, out, _MODELS[backend], rule)
+    except Exception as err:  # noqa: BLE001 (see _bad)
+        return {"id": item.id, "bad": _bad("motion", item, err)}
+    return {"id": item.id}
+
+
+def prepare_inputs(scenes: list[Item], motions: list[Item], out: Path, backend: str,
                    points_per_m2: float, rule: CollisionRule, run: Any = None,
                    fitted: tuple[int, int] | None = None, progress: bool = True) -> Inputs:
-    """Write the dataset's scene and motion files and say which pairs to align. The scenes
-    go to ``run`` (an executor: they need no body model) while the motions are prepared
-    here: a folder's clips first, then those the scene plans name as the plans arrive."""
+    """Write the dataset's scene and motion files and say which pairs to align, all as
+    tasks of ``run`` (an executor): a folder's clips and the scenes first, then the clips
+    the scene plans name, as the plans arrive."""
     from humanise.synth.executors import Serial
 
     run = run or Serial()
+    clip_tasks = [run.submit(motion_input, item, out, backend, rule) for item in motions]
     scene_tasks = [run.submit(scene_input, item, out, points_per_m2, fitted) for item in scenes]
-    bad: list[dict] = []
-    good_motions: list[str] = []
-
-    def make(item: Item) -> bool:
-        try:
-            prepare_motion_file(item, out, model, rule)
-        except Exception as err:  # noqa: BLE001 (see _bad)
-            bad.append(_bad("motion", item, err))
-            return False
-        good_motions.append(item.id)
-        return True
-
-    for item in tqdm(motions, desc="motions", unit="clip", leave=False, disable=not progress):
-        make(item)
     results: dict[str, dict] = {}
-    made: dict[str, bool] = {}
+    planned: set[str] = set()
     bar = tqdm(total=len(scenes), desc="scenes", unit="scene", leave=False,
                disable=not progress)
     for entry in run.completed(scene_tasks):
         results[entry["id"]] = entry
         for clip in (entry.get("plan") or {}).get("clips", []):
-            if clip["motion_id"] not in made:
-                made[clip["motion_id"]] = make(Item(clip["motion_id"], clip["origin"]))
+            if clip["motion_id"] not in planned:
+                planned.add(clip["motion_id"])
+                clip_tasks.append(run.submit(motion_input, Item(clip["motion_id"],
+                                                                clip["origin"]),
+                                             out, backend, rule))
         bar.update(1)
-        bar.set_postfix_str(f"{len(made)} fitted clips")
+        bar.set_postfix_str(f"{len(planned)} fitted clips")
     bar.close()
+    made: dict[str, bool] = {}
+    bad: list[dict] = []
+    for entry in tqdm(run.completed(clip_tasks), total=len(clip_tasks), desc="clips",
+                      unit="clip", leave=False, disable=not progress):
+        made[entry["id"]] = "bad" not in entry
+        if "bad" in entry:
+            bad.append(entry["bad"])
+    good_motions = [i.id for i in motions if made[i.id]]
+    bad.sort(key=lambda b: b["id"])  # finish order is no order
     good_scenes = [i.id for i in scenes if "bad" not in results[i.id]]
     pairs: dict[str, dict[str, list[int] | None]] = {}
     usable: Counter[str] = Counter()
@@ -239,7 +259,7 @@ def prepare_inputs(scenes: list[Item], motions: list[Item], out: Path, model: Bo
                            if made[c["motion_id"]]}
         usable.update(plan["usable"])
         fitted_pairs.update(plan["fitted"])
-    motion_ids = sorted(good_motions) if fitted else good_motions
+    motion_ids = sorted(m for m, ok in made.items() if ok) if fitted else good_motions
     return Inputs(good_scenes, motion_ids,
                   [results[i.id]["bad"] for i in scenes if "bad" in results[i.id]] + bad,
                   pairs, dict(usable), dict(fitted_pairs))
