@@ -226,6 +226,16 @@ ANY_ARRAY = hnp.arrays(
     shape=hnp.array_shapes(min_dims=0, max_dims=3, min_side=0, max_side=5))
 
 
+def _damaged(path: Path, replaced: dict, cut, flip) -> Path:
+    """The archive at ``path`` with arrays ``replaced``, then cut and bit-flipped."""
+    if replaced:
+        with np.load(path) as data:
+            arrays = {**{k: data[k] for k in data.files}, **replaced}
+        np.savez(path, **arrays)
+    path.write_bytes(_mutated(path.read_bytes(), cut, flip))
+    return path
+
+
 @FAST
 @given(replaced=st.dictionaries(st.sampled_from(
     ["format_version", "points", "colors", "instance_ids", "semantic_ids", "object_ids",
@@ -233,12 +243,7 @@ ANY_ARRAY = hnp.arrays(
      "object_fronts", "normals", "meta_json", "T_normalised_original"]), ANY_ARRAY,
     max_size=2), cut=CUTS, flip=CUTS)
 def test_load_scene_keeps_its_promises(scratch, replaced, cut, flip):
-    path = save_scene(_small_scene(), scratch / "scene.npz")
-    if replaced:
-        with np.load(path) as data:
-            arrays = {**{k: data[k] for k in data.files}, **replaced}
-        np.savez(path, **arrays)
-    path.write_bytes(_mutated(path.read_bytes(), cut, flip))
+    path = _damaged(save_scene(_small_scene(), scratch / "scene.npz"), replaced, cut, flip)
     try:
         scene = load_scene(path)
     except UserError as error:
@@ -262,12 +267,8 @@ def _small_motion() -> Motion:
      "body_backend", "action", "source_json", "num_samples"]), ANY_ARRAY, max_size=2),
     cut=CUTS, flip=CUTS)
 def test_load_motions_keeps_its_promises(scratch, replaced, cut, flip):
-    path = save_motion(_small_motion(), scratch / "motion.npz")
-    if replaced:
-        with np.load(path) as data:
-            arrays = {**{k: data[k] for k in data.files}, **replaced}
-        np.savez(path, **arrays)
-    path.write_bytes(_mutated(path.read_bytes(), cut, flip))
+    path = _damaged(save_motion(_small_motion(), scratch / "motion.npz"), replaced, cut,
+                    flip)
     try:
         motions = load_motions(path)
     except UserError as error:
