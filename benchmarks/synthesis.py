@@ -23,9 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from humanise.data import open_dataset
-from humanise.data.format import prepared_path, read_stats
+from humanise.data.format import motion_path, prepared_path, read_stats
 from humanise.motion import load_motion
-from humanise.scene import load_scene
 from humanise.synth.align import AlignConfig, evaluate, prepare_scene
 from humanise.synth.pipeline import SynthConfig, synthesize
 from humanise.synth.targets import usable
@@ -52,7 +51,7 @@ def pruning(out: Path, per_action: int = 3) -> dict:
     config = AlignConfig()
     dataset = open_dataset(out)
     rng = np.random.default_rng(0)
-    scenes = [load_scene(out / "scenes" / f"{s}.npz") for s in dataset.manifest["scenes"]]
+    scenes = [dataset.scene(s) for s in dataset.manifest["scenes"]]
     prepared_scenes = [prepare_scene(scene) for scene in scenes]
     motions = dataset.manifest["motions"]
     result: dict = {}
@@ -69,7 +68,7 @@ def pruning(out: Path, per_action: int = 3) -> dict:
             if not targets:
                 continue
             motion_id = clips[k % len(clips)]
-            motion = load_motion(out / "motions" / f"{motion_id}.npz")
+            motion = load_motion(motion_path(out, motion_id))
             pm = load_prepared(prepared_path(out, motion_id), motion)
             target = targets[int(rng.integers(len(targets)))]
             ps.tree_without(target)  # built once per scene and target in a run as well
@@ -93,22 +92,18 @@ def pruning(out: Path, per_action: int = 3) -> dict:
     return result
 
 
-def dataset_yield(out: Path) -> dict:
+def yield_figures(out: Path) -> dict:
     """Per action: the share of usable (target, action) pairs with a sample, and the share
     of the dataset."""
     from collections import Counter
 
-    from humanise.data.format import pairs
-    from humanise.data.report import _yield
+    from humanise.data.report import dataset_yield, pair_stats
 
     dataset = open_dataset(out)
-    hit: Counter[str] = Counter()
-    for scene_id, motion_id in pairs(dataset.manifest):
-        stats = read_stats(out / "shards" / scene_id / f"{motion_id}.npz")
-        hit.update({f"{scene_id}/{t}/{stats['action']}" for t in stats["targets_hit"]})
+    yields = dataset_yield(dataset.manifest, pair_stats(dataset))
     counts = Counter(r["action"] for r in dataset.metadata())
     return {"usable_pairs_with_a_sample": {a: round(v["share"] or 0.0, 3)
-                                           for a, v in _yield(dataset.manifest, hit).items()},
+                                           for a, v in yields.items()},
             "share_of_dataset": {a: round(n / max(len(dataset), 1), 3)
                                  for a, n in counts.items()}}
 
@@ -142,7 +137,7 @@ def training_size(scenes: int, per_action: int, per_pair: int, workers: int) -> 
                 "furniture_per_room": {"min": min(furniture), "max": max(furniture),
                                        "mean": round(float(np.mean(furniture)), 2)},
                 "relations": dict(Counter(str(m["relation"]) for m in meta)),
-                **dataset_yield(out)}
+                **yield_figures(out)}
 
 
 def main() -> None:
@@ -185,7 +180,7 @@ def main() -> None:
             "whole_command_s": {"1_worker": round(full_1, 2), "2_workers": round(full_2, 2),
                                 "speedup": round(full_1 / full_2, 2)},
             "pruned_vs_exhaustive": pruning(tmp_path / "one"),
-            **dataset_yield(tmp_path / "one"),
+            **yield_figures(tmp_path / "one"),
         }
     print(json.dumps(result, indent=2))
 

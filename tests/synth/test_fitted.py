@@ -83,14 +83,9 @@ def embedded(request, tmp_path_factory):
 def test_most_usable_targets_give_a_sample_and_every_action_is_there(embedded):
     from collections import Counter
 
-    from humanise.data.format import pairs, read_stats, shard_path
-    from humanise.data.report import _yield
+    from humanise.data.report import dataset_yield, pair_stats
 
-    hit: Counter[str] = Counter()
-    for scene_id, motion_id in pairs(embedded.manifest):
-        stats = read_stats(shard_path(embedded.root, scene_id, motion_id))
-        hit.update({f"{scene_id}/{t}/{stats['action']}" for t in stats["targets_hit"]})
-    yields = _yield(embedded.manifest, hit)
+    yields = dataset_yield(embedded.manifest, pair_stats(embedded))
     assert yields["all"]["share"] >= 0.6, yields
     counts = Counter(r["action"] for r in embedded.metadata())
     # (with N = 1 every walk target still gets a clip: the action balance comes with larger

@@ -30,6 +30,12 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
+def check_backend(backend: str) -> None:
+    """A one-line error for a body backend we do not have (before loading anything)."""
+    if backend not in BACKENDS:
+        raise UserError(f"unknown body backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+
+
 def load(
     backend: str = "anny", device: str | torch.device = "cpu", dtype: torch.dtype | None = None
 ) -> BodyModel:
@@ -37,8 +43,7 @@ def load(
     dtype) in the process."""
     import torch
 
-    if backend not in BACKENDS:
-        raise UserError(f"unknown body backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+    check_backend(backend)
     return _load_cached(backend, str(torch.device(device)), dtype or torch.float32)
 
 
@@ -75,6 +80,7 @@ __all__ = [
     "BodyModel",
     "BodyOutput",
     "LevelOfDetail",
+    "check_backend",
     "load",
     "rest_height",
 ]

@@ -163,13 +163,13 @@ def checksum(path: Path) -> str:
 
 
 def shard_ok(path: Path, expected: str | None = None) -> bool:
-    """Whether a shard is whole: its checksum is the recorded one (when there is one) and
-    every member of the archive reads back with its own CRC."""
+    """Whether a shard is whole: its checksum is the recorded one, or, when none was
+    recorded (an interrupted run), every member of the archive reads back with its CRC."""
     import zipfile
 
     try:
-        if expected is not None and checksum(path) != expected:
-            return False
+        if expected is not None:
+            return checksum(path) == expected
         with zipfile.ZipFile(path) as archive:
             return archive.testzip() is None
     except (OSError, zipfile.BadZipFile, EOFError, ValueError):

@@ -87,16 +87,10 @@ def _summary(values: list[float] | list[int]) -> dict[str, float]:
 
 def build_report(dataset: Dataset, model: BodyModel, progress: bool = True) -> dict[str, Any]:
     meta = dataset.metadata()
+    stats = pair_stats(dataset)
     reasons: Counter[str] = Counter()
-    candidates = 0
-    hit: Counter[str] = Counter()
-    for scene_id, motion_id in pairs(dataset.manifest):
-        path = shard_path(dataset.root, scene_id, motion_id)
-        if path.exists():
-            stats = read_stats(path)
-            reasons.update(stats["reasons"])
-            candidates += stats["candidates"]
-            hit.update({f"{scene_id}/{t}/{stats['action']}" for t in stats["targets_hit"]})
+    for pair in stats:
+        reasons.update(pair["reasons"])
     quality: dict[str, list[float]] = {}
     per_action: dict[str, dict[str, list[float]]] = {}
     by_scene: dict[str, list[int]] = {}
@@ -133,8 +127,8 @@ def build_report(dataset: Dataset, model: BodyModel, progress: bool = True) -> d
         },
         "clip_length_frames": {"histogram": _histogram(lengths, 10), **_summary(lengths)},
         "sentence_length_words": {"histogram": _histogram(words, 1), **_summary(words)},
-        "candidates_evaluated": candidates,
-        "yield": _yield(dataset.manifest, hit),
+        "candidates_evaluated": sum(pair["candidates"] for pair in stats),
+        "yield": dataset_yield(dataset.manifest, stats),
         "reject_reasons": dict(reasons.most_common()),
         "bad_inputs": dataset.manifest.get("bad_inputs", []),
         "quality": {key: _summary(v) for key, v in quality.items()},
@@ -146,11 +140,20 @@ def build_report(dataset: Dataset, model: BodyModel, progress: bool = True) -> d
     }
 
 
-def _yield(manifest: dict[str, Any], hit: Counter[str]) -> dict[str, Any]:
+def pair_stats(dataset: Dataset) -> list[dict[str, Any]]:
+    """The stats of every finished (scene, motion) pair, in manifest order."""
+    paths = (shard_path(dataset.root, s, m) for s, m in pairs(dataset.manifest))
+    return [read_stats(path) for path in paths if path.exists()]
+
+
+def dataset_yield(manifest: dict[str, Any], stats: list[dict[str, Any]]) -> dict[str, Any]:
     """Per action: usable (target, action) pairs in the scenes, those a fitted clip was made
-    for, and the share of the usable ones that gave an accepted sample."""
+    for, and the share of the usable ones that gave an accepted sample (``stats``: the
+    pairs' ``pair_stats``)."""
     usable, fitted = manifest.get("usable_pairs", {}), manifest.get("fitted_pairs", {})
-    got = Counter(key.rsplit("/", 1)[1] for key in hit)
+    hit = {(pair["scene_id"], target, pair["action"]) for pair in stats
+           for target in pair["targets_hit"]}
+    got = Counter(action for _, _, action in hit)
     out = {a: {"usable": usable.get(a, 0), "fitted": fitted.get(a, 0), "hit": got[a],
                "share": got[a] / usable[a] if usable.get(a) else None}
            for a in sorted(set(usable) | set(got))}

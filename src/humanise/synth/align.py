@@ -163,15 +163,19 @@ class PreparedScene:
         return self._surfaces[target.id]
 
 
-def prepare_scene(scene: Scene) -> PreparedScene:
-    floor = floor_points(scene)
-    floor_map = FloorMap.from_points(floor)
+def floor_and_solid(scene: Scene) -> tuple[FloorMap, np.ndarray]:
+    """The scene's floor height map and which of its points are not floor (``[N]`` bool)."""
+    floor_map = FloorMap.from_points(floor_points(scene))
     labelled_floor = scene.semantic_ids == FLOOR
     if labelled_floor.any():
-        solid = ~labelled_floor
-    else:  # unlabelled scans: the floor is what lies on the fitted floor plane
-        height = floor_map.at(scene.points[:, :2])
-        solid = ~(np.abs(scene.points[:, 2] - np.nan_to_num(height, nan=-9.0)) < 0.02)
+        return floor_map, ~labelled_floor
+    # unlabelled scans: the floor is what lies on the fitted floor plane
+    height = floor_map.at(scene.points[:, :2])
+    return floor_map, ~(np.abs(scene.points[:, 2] - np.nan_to_num(height, nan=-9.0)) < 0.02)
+
+
+def prepare_scene(scene: Scene) -> PreparedScene:
+    floor_map, solid = floor_and_solid(scene)
     return PreparedScene(scene=scene, floor=floor_map, solid=solid,
                          tree=cKDTree(scene.points[solid]))
 

@@ -63,8 +63,10 @@ class OpenFloor:
 
     @classmethod
     def of(cls, scene: Scene, cell: float = 0.1) -> OpenFloor:
-        floor_ids = [o.id for o in scene.objects if o.label == "floor"]
-        on_floor = np.isin(scene.instance_ids, floor_ids)
+        """The floor as alignment sees it (labelled, or the fitted plane of a bare scan)."""
+        from humanise.synth.align import floor_and_solid
+
+        on_floor = ~floor_and_solid(scene)[1]
         origin = scene.points[:, :2].min(axis=0)
         shape = tuple(np.ceil((scene.points[:, :2].max(axis=0) - origin) / cell).astype(int) + 1)
         floor = np.zeros(shape, dtype=bool)

@@ -22,7 +22,15 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from humanise.data.format import FORMAT, VERSION, checksum, read_stats, shard_ok, shard_path
+from humanise.data.format import (
+    FORMAT,
+    VERSION,
+    checksum,
+    manifest_path,
+    read_stats,
+    shard_ok,
+    shard_path,
+)
 from humanise.errors import UserError
 from humanise.io_utils import write_text_atomic
 from humanise.synth.align import AlignConfig
@@ -115,24 +123,22 @@ def synthesize(config: SynthConfig, out: Path, *, workers: int = 1, backend: str
     if config.per_pair < 1:
         raise UserError("--per-pair needs at least 1 sample per pair")
     out = Path(out)
-    manifest_path = out / "manifest.json"
+    manifest_file = manifest_path(out)
     config_dict = config.as_dict()
     previous: dict = {}
-    if manifest_path.exists():
+    if manifest_file.exists():
         try:
-            previous = json.loads(manifest_path.read_text())
+            previous = json.loads(manifest_file.read_text())
         except (json.JSONDecodeError, UnicodeDecodeError):
             previous = {}  # a broken manifest is rewritten from the inputs
         if not isinstance(previous, dict):
             previous = {}
         if previous and previous.get("config") != config_dict:
             raise UserError("the folder holds a dataset made with another config; use a "
-                            "new --out or the same options to resume", manifest_path)
-    from humanise.body import BACKENDS as BODIES
+                            "new --out or the same options to resume", manifest_file)
+    from humanise.body import check_backend
 
-    if config.body_backend not in BODIES:
-        raise UserError(f"unknown body backend {config.body_backend!r}; choose one of "
-                        f"{', '.join(BODIES)}")
+    check_backend(config.body_backend)  # before any work: the workers load the model
     import torch
 
     # the clips are posed on one torch thread, in the workers or (one worker) here: the
@@ -170,8 +176,7 @@ def _synthesize(config: SynthConfig, config_dict: dict, out: Path, run: Any, pro
                 "scenes": scenes, "motions": motions, "splits": split_scenes(scenes, config.seed),
                 "pairs": inputs.pairs, "usable_pairs": inputs.usable,
                 "fitted_pairs": inputs.fitted, "bad_inputs": bad, "complete": False}
-    manifest_path = out / "manifest.json"
-    write_text_atomic(manifest_path, json.dumps(manifest, indent=1))
+    write_text_atomic(manifest_path(out), json.dumps(manifest, indent=1))
 
     jobs = [(s, m) for s in scenes for m in inputs.pairs[s]]
     for job in jobs:  # a shard cut short or damaged since it was written is made again
@@ -204,6 +209,6 @@ def _synthesize(config: SynthConfig, config_dict: dict, out: Path, run: Any, pro
     manifest["complete"] = True
     manifest["accepted"] = dict(accepted)
     manifest["checksums"] = {f"{s}/{m}": checksum(shard_path(out, s, m)) for s, m in jobs}
-    write_text_atomic(manifest_path, json.dumps(manifest, indent=1))
+    write_text_atomic(manifest_path(out), json.dumps(manifest, indent=1))
     return {"pairs": len(jobs), "accepted": dict(accepted), "reasons": dict(reasons),
             "bad_inputs": len(bad)}

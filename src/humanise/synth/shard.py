@@ -21,8 +21,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from humanise.data.format import Sample, prepared_path, read_stats, shard_path, write_shard
-from humanise.errors import UserError
+from humanise.data.format import (
+    Sample,
+    motion_path,
+    prepared_path,
+    read_stats,
+    scene_path,
+    shard_path,
+    write_shard,
+)
 from humanise.synth.align import AlignConfig, candidates, choose, evaluate, prepare_scene
 from humanise.synth.prepared import load_prepared
 from humanise.synth.targets import usable
@@ -76,7 +83,7 @@ def _scene(path: Path) -> tuple[Any, Any, Any]:
 def _prepared(out: Path, motion_id: str, align: AlignConfig) -> Any:
     from humanise.motion import load_motion
 
-    motion = load_motion(out / "motions" / f"{motion_id}.npz")
+    motion = load_motion(motion_path(out, motion_id))
     return load_prepared(prepared_path(out, motion_id), motion, align.rule)
 
 
@@ -88,17 +95,14 @@ def run_pair(out: Path, scene_id: str, motion_id: str, config: SynthConfig,
     from humanise.synth.language import describe
 
     path = shard_path(out, scene_id, motion_id)
-    if path.exists():
-        try:
-            return read_stats(path)
-        except UserError:  # a broken shard (a disk fault, a copy cut short): make it again
-            path.unlink()
+    if path.exists():  # (synthesize has verified it, or removed it when broken)
+        return read_stats(path)
     from humanise.synth.pipeline import crash_once
 
     crash_once(scene_id, motion_id)
     start = time.perf_counter()
     align = config.align
-    scene_file = out / "scenes" / f"{scene_id}.npz"
+    scene_file = scene_path(out, scene_id)
     scene, prepared_scene, relations = _SCENES.get(_key(scene_file), lambda: _scene(scene_file))
     prepared = _MOTIONS.get(_key(prepared_path(out, motion_id)),
                             lambda: _prepared(out, motion_id, align))

@@ -7,7 +7,7 @@ read are listed with the reason instead of stopping the run.
 
 ``--motions procedural:N`` makes clips fitted to each scene's targets
 (``humanise.synth.fitted``): each scene's plan comes back from the worker that wrote it,
-and the clips it names are made here as the plans arrive.
+and the clips it names become worker tasks as the plans arrive.
 """
 
 from __future__ import annotations
@@ -21,12 +21,14 @@ from typing import TYPE_CHECKING, Any
 
 from tqdm import tqdm
 
+from humanise.data.format import motion_path, prepared_path, scene_path
 from humanise.errors import UserError
 from humanise.scene import SCANNET_MESH
 from humanise.synth.actions import REGISTRY
 
 if TYPE_CHECKING:
     from humanise.body.types import BodyModel
+    from humanise.scene.types import Scene
     from humanise.synth.body_volume import CollisionRule
 
 log = logging.getLogger(__name__)
@@ -99,12 +101,13 @@ def motion_items(source: str) -> list[Item]:
     return _folder_items(Path(source), MOTION_SUFFIXES, "motion")
 
 
-def prepare_scene_file(item: Item, out: Path, points_per_m2: float) -> Path:
-    from humanise.scene import load, normalise, procedural, save_scene
+def prepare_scene_file(item: Item, out: Path, points_per_m2: float) -> Scene:
+    """The dataset's copy of a scene: written once, read back on a re-run."""
+    from humanise.scene import load, load_scene, normalise, procedural, save_scene
 
-    path = out / "scenes" / f"{item.id}.npz"
+    path = scene_path(out, item.id)
     if path.exists():
-        return path
+        return load_scene(path)
     if item.origin.startswith("procedural:"):
         _, seed, room_type = item.origin.split(":")
         scene = procedural(int(seed), room_type, points_per_m2=points_per_m2)
@@ -115,7 +118,7 @@ def prepare_scene_file(item: Item, out: Path, points_per_m2: float) -> Path:
     if not usable:
         raise UserError("no usable object in the scene", item.origin)
     save_scene(scene, path)
-    return path
+    return scene
 
 
 def prepare_motion_file(item: Item, out: Path, model: BodyModel, rule: CollisionRule) -> Path:
@@ -124,9 +127,8 @@ def prepare_motion_file(item: Item, out: Path, model: BodyModel, rule: Collision
     from humanise.motion.types import check_body
     from humanise.synth.fitted import Fit
     from humanise.synth.prepared import prepare_motion, save_prepared
-    from humanise.synth.shard import prepared_path
 
-    path = out / "motions" / f"{item.id}.npz"
+    path = motion_path(out, item.id)
     if path.exists():
         if not prepared_path(out, item.id).exists():  # killed in between
             save_prepared(prepare_motion(load_motion(path), model, rule=rule),
@@ -167,13 +169,12 @@ def scene_input(item: Item, out: Path, points_per_m2: float,
     when it cannot be, else ``{"id", "plan"}`` with its fitted clips when ``fitted`` is
     ``(seed, N)`` (``humanise.synth.fitted.plan_scene``)."""
     try:
-        path = prepare_scene_file(item, out, points_per_m2)
+        scene = prepare_scene_file(item, out, points_per_m2)
         if fitted is None:
             return {"id": item.id, "plan": None}
-        from humanise.scene import load_scene
         from humanise.synth.fitted import plan_scene
 
-        plan = plan_scene(load_scene(path), *fitted)
+        plan = plan_scene(scene, *fitted)
     except Exception as err:  # noqa: BLE001 (see _bad)
         return {"id": item.id, "bad": _bad("scene", item, err)}
     return {"id": item.id, "plan": {"clips": [dataclasses.asdict(c) for c in plan.clips],
@@ -190,22 +191,17 @@ class Inputs:
     fitted: dict[str, int]  # ... of them with a fitted clip
 
 
-_MODELS: dict[str, BodyModel] = {}
-
-
 def motion_input(item: Item, out: Path, backend: str, rule: CollisionRule) -> dict:
     """Make one clip's files (a worker task): ``{"id"}``, with ``"bad"`` when it cannot be.
-    The worker loads the body model once and poses on one torch thread, so the floats are
-    the same whichever worker, or how many, made the clip."""
+    The body model is loaded once per process (``body.load`` keeps it) and poses on one
+    torch thread, so the floats are the same whichever worker, or how many, made the clip."""
     import torch
+
+    from humanise import body
 
     torch.set_num_threads(1)  # every time: a caller's process may have changed it since
     try:
-        if backend not in _MODELS:
-            from humanise import body
-
-            _MODELS[backend] = body.load(backend)
-        prepare_motion_file(item, out, _MODELS[backend], rule)
+        prepare_motion_file(item, out, body.load(backend), rule)
     except Exception as err:  # noqa: BLE001 (see _bad)
         return {"id": item.id, "bad": _bad("motion", item, err)}
     return {"id": item.id}
