@@ -10,7 +10,7 @@ import io
 import json
 import struct
 import zipfile
-from collections.abc import Iterator
+from collections.abc import Callable, Collection, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -128,6 +128,18 @@ def field_variants(value: np.ndarray) -> Iterator[tuple[str, np.ndarray]]:
 
 # ---------------------------------------------------------------------------------------------
 # GLB
+
+
+def field_mutants(arrays: dict[str, np.ndarray], optional: Collection[str],
+                  must_fail: Callable[[str, str], bool]
+                  ) -> Iterator[tuple[str, bytes, bool]]:
+    """Each field of an ``.npz`` left out, then each of its ``field_variants``: (what,
+    archive bytes, whether a reader must refuse it)."""
+    for key in arrays:
+        yield (f"without {key}", npz_bytes({k: v for k, v in arrays.items() if k != key}),
+               key not in optional)
+        for variant, value in field_variants(arrays[key]):
+            yield f"{key} {variant}", npz_bytes({**arrays, key: value}), must_fail(key, variant)
 
 
 def split_glb(data: bytes) -> tuple[dict, bytes]:

@@ -19,6 +19,7 @@ from tests.robustness.harness import Case, check_all
 from tests.robustness.mutate import (
     all_bytes,
     bit_flips,
+    field_mutants,
     field_variants,
     npz_bytes,
     npz_with_raw_member,
@@ -80,13 +81,8 @@ def test_motion_npz_mutants(bases, tmp_path, capsys):
     for what, content in itertools.chain(all_bytes(bases.motion.read_bytes(), rng, 6, 6),
                                          all_bytes(npz_bytes(arrays), rng, 6, 6)):
         cases.file(what, "bytes.npz", content, must_reject=what.startswith("truncated"))
-    for key in arrays:
-        cases.file(f"without {key}", "field.npz",
-                   npz_bytes({k: v for k, v in arrays.items() if k != key}),
-                   must_reject=key not in MOTION_OPTIONAL)
-        for variant, value in field_variants(arrays[key]):
-            cases.file(f"{key} {variant}", "field.npz", npz_bytes({**arrays, key: value}),
-                       must_reject=_motion_field_must_fail(key, variant))
+    for what, content, reject in field_mutants(arrays, MOTION_OPTIONAL, _motion_field_must_fail):
+        cases.file(what, "field.npz", content, must_reject=reject)
     for what, content in _motion_npz_specials(arrays):
         cases.file(what, "special.npz", content, must_reject=True)
     check_all(cases.cases, capsys)

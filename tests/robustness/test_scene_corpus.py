@@ -18,7 +18,7 @@ from tests.robustness.mutate import (
     all_bytes,
     binary_offset,
     bit_flips,
-    field_variants,
+    field_mutants,
     join_glb,
     npz_bytes,
     npz_with_raw_member,
@@ -84,13 +84,8 @@ def test_scene_npz_mutants(bases, tmp_path, capsys):
     for what, content in itertools.chain(all_bytes(bases.scene.read_bytes(), rng),
                                          all_bytes(npz_bytes(arrays), rng)):
         cases.file(what, "bytes.npz", content, must_reject=what.startswith("truncated"))
-    for key in arrays:
-        cases.file(f"without {key}", "field.npz",
-                   npz_bytes({k: v for k, v in arrays.items() if k != key}),
-                   must_reject=key not in SCENE_OPTIONAL)
-        for variant, value in field_variants(arrays[key]):
-            cases.file(f"{key} {variant}", "field.npz", npz_bytes({**arrays, key: value}),
-                       must_reject=_scene_field_must_fail(key, variant))
+    for what, content, reject in field_mutants(arrays, SCENE_OPTIONAL, _scene_field_must_fail):
+        cases.file(what, "field.npz", content, must_reject=reject)
     for what, content in _scene_npz_specials(arrays, bases):
         cases.file(what, "special.npz", content, must_reject=True)
     cases.file("intact, uncompressed", "plain.npz", npz_bytes(arrays))

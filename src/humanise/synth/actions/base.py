@@ -34,6 +34,12 @@ def classes(*names: str) -> frozenset[int]:
     return frozenset(NYU40_IDS[n] for n in names)
 
 
+def labelled(obj: SceneObject, labels: frozenset[str], nyu40: frozenset[int]) -> bool:
+    """Whether ``obj`` is one of ``labels``, or of the ``nyu40`` classes when its own label
+    is no name (scans labelled with NYU40 classes only)."""
+    return obj.label in labels or (obj.label not in NOT_TARGETS and obj.nyu40 in nyu40)
+
+
 def footprint_distance(obj: SceneObject, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Distance from points to the object's footprint rectangle (0 inside) and the
     nearest footprint point."""

@@ -10,12 +10,12 @@ import numpy as np
 
 from humanise.scene.types import Scene, SceneObject
 from humanise.synth.actions.base import (
-    NOT_TARGETS,
     ActionSpec,
     classes,
     footprint_distance,
     footprint_grid,
     height_bin,
+    labelled,
     resting_contact,
 )
 from humanise.synth.sweep import place
@@ -31,8 +31,7 @@ SURFACE_RANGE = (0.30, 0.80)
 
 class LieDown(ActionSpec):
     def usable(self, obj: SceneObject) -> bool:
-        return obj.label in BEDS or (obj.label not in NOT_TARGETS
-                                     and obj.nyu40 in _BED_CLASSES)
+        return labelled(obj, BEDS, _BED_CLASSES)
 
     def placements(self, target: SceneObject, config: AlignConfig
                    ) -> tuple[np.ndarray, np.ndarray]:

@@ -10,12 +10,12 @@ import numpy as np
 
 from humanise.scene.types import Scene, SceneObject
 from humanise.synth.actions.base import (
-    NOT_TARGETS,
     ActionSpec,
     angle_diff,
     classes,
     footprint_grid,
     height_bin,
+    labelled,
     resting_contact,
 )
 
@@ -34,8 +34,7 @@ SEATED_BONES = frozenset({"spine1", "spine2", "spine3", "left_hip", "right_hip",
 
 class Seated(ActionSpec):
     def usable(self, obj: SceneObject) -> bool:
-        return obj.label in SEATS or (obj.label not in NOT_TARGETS
-                                      and obj.nyu40 in _SEAT_CLASSES)
+        return labelled(obj, SEATS, _SEAT_CLASSES)
 
     def placements(self, target: SceneObject, config: AlignConfig
                    ) -> tuple[np.ndarray, np.ndarray]:
