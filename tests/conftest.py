@@ -32,3 +32,26 @@ def anny_model():
     from humanise import body
 
     return body.load("anny")
+
+
+@pytest.fixture(scope="session")
+def tiny_dataset(tmp_path_factory) -> Path:
+    """A small synthesised dataset (4 procedural rooms, 2 fitted clips per action; about
+    50 samples over train/val/test, 10 s) for the model, training and generation tests."""
+    from humanise.synth.pipeline import SynthConfig, synthesize
+
+    out = tmp_path_factory.mktemp("tiny_dataset") / "data"
+    synthesize(SynthConfig(scenes="procedural:4", motions="procedural:2", points_per_m2=400.0),
+               out, workers=1, progress=False)
+    return out
+
+
+@pytest.fixture(scope="session")
+def tiny_run(tiny_dataset, tmp_path_factory) -> Path:
+    """A run of the ``tiny`` preset trained for 40 steps on ``tiny_dataset`` by the CLI."""
+    from humanise.cli.main import main
+
+    run = tmp_path_factory.mktemp("tiny_run") / "run"
+    assert main(["train", "--data", str(tiny_dataset), "--out", str(run), "--preset", "tiny",
+                 "--no-progress", "--epochs", "8", "--max-steps", "40"]) == 0
+    return run

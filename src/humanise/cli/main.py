@@ -36,7 +36,18 @@ class _OneLineErrorParser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from humanise.cli import body, data, motion, render, scene, synth, view
+    from humanise.cli import (
+        body,
+        data,
+        generate,
+        motion,
+        pretrain,
+        render,
+        scene,
+        synth,
+        train,
+        view,
+    )
 
     parser = _OneLineErrorParser(
         prog="humanise", description=DESCRIPTION,
@@ -45,7 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"humanise {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true", help="log debugging details")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for module in (body, scene, motion, synth, data, view, render):
+    for module in (body, scene, motion, synth, data, pretrain, train, generate, view, render):
         module.register(subparsers)
     return parser
 

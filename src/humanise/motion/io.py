@@ -47,8 +47,10 @@ def save_motion(motion: Motion, path: str | Path) -> Path:
     return path
 
 
-def save_motions(motions: list[Motion], path: str | Path) -> Path:
-    """Write K motions of one length, fps and body backend into one file."""
+def save_motions(motions: list[Motion], path: str | Path,
+                 extra: dict[str, np.ndarray] | None = None) -> Path:
+    """Write K motions of one length, fps and body backend into one file; ``extra``
+    arrays (e.g. a generation's predicted target) are stored beside them."""
     path = Path(path)
     if not motions:
         raise ValueError("save_motions needs at least one motion")
@@ -62,6 +64,10 @@ def save_motions(motions: list[Motion], path: str | Path) -> Path:
         arrays[key] = np.stack([a[key] for a in per])
     arrays["source_json"] = np.array(json.dumps([m.source for m in motions], sort_keys=True))
     arrays["num_samples"] = np.array(len(motions))
+    for key, value in (extra or {}).items():
+        if key in arrays:
+            raise ValueError(f"extra array {key!r} would replace a motion field")
+        arrays[key] = value
     _write(path, arrays)
     return path
 

@@ -1,0 +1,50 @@
+"""``humanise generate``: k motions for a sentence in a scene, from a trained run."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from humanise.cli.options import int_range, nonempty_path, output_file, scene_spec
+    from humanise.model.generator import MAX_FRAMES, MAX_SAMPLES, MIN_FRAMES
+
+    parser = subparsers.add_parser(
+        "generate", help="generate motions for a sentence in a scene",
+        description="Sample k motions from a trained run for one sentence in one scene, in "
+                    "one batch. OUT.npz is a K-sample motion file (humanise render / view "
+                    "show it) with the predicted target centre, the predicted action and "
+                    "the [CLS]-to-scene attention per scene point beside the motions. The "
+                    "same seed gives the same output.",
+        epilog='example: humanise generate --checkpoint runs/cpu --scene procedural:3 '
+               '--text "sit on the armchair near the desk" -k 10 --out sit.npz')
+    parser.add_argument("--checkpoint", type=nonempty_path, required=True, metavar="RUN",
+                        help="run folder of humanise train (or its model.json)")
+    parser.add_argument("--scene", type=scene_spec, required=True, metavar="S",
+                        help="scene file or folder (.npz, .glb/.gltf, .ply, ScanNet) or "
+                             "procedural:SEED")
+    parser.add_argument("--text", required=True, help="the sentence")
+    parser.add_argument("-k", type=int_range(1, MAX_SAMPLES), default=10,
+                        help="samples (default 10)")
+    parser.add_argument("--frames", type=int_range(MIN_FRAMES, MAX_FRAMES), default=60,
+                        metavar="T", help="frames per motion at 30 fps (default 60)")
+    parser.add_argument("--seed", type=int_range(0), default=0, help="seed (default 0)")
+    parser.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
+    parser.add_argument("--out", type=output_file(".npz"), required=True, metavar="OUT.npz")
+    parser.set_defaults(handler=run_generate)
+
+
+def run_generate(args: argparse.Namespace) -> int:
+    from humanise.model.generator import Generator
+    from humanise.viz.sources import load_scene_spec
+
+    generator = Generator.from_checkpoint(args.checkpoint, device=args.device)
+    scene = load_scene_spec(args.scene)
+    result = generator.generate(scene, args.text, k=args.k, frames=args.frames,
+                                seed=args.seed)
+    result.save(args.out)
+    print(json.dumps({"out": str(args.out), "k": args.k, "frames": args.frames,
+                      "action": result.action,
+                      "target_centre": [round(float(v), 3) for v in result.target_centre]}))
+    return 0

@@ -1,0 +1,208 @@
+"""The scene- and language-conditioned cVAE (paper section 4), with the grounded variant.
+
+    scene points -> scene encoder -> tokens ┐
+    sentence -> frozen BERT words -> proj ──┴ fusion -> scene feature, [CLS]
+    condition = FC(scene feature, [CLS], body shape) -> target-centre and action heads
+    training:  bi-GRU(motion, condition) -> mu, log-var -> z
+    sampling:  z ~ N(0, I)
+    decoder(time codes | [z; condition (; target centre; local geometry)]) -> motion
+
+The grounded variant scores the fused scene tokens as the target; the decoder is also given
+the target region's centre and the geometry of the scene points around it, and predicts
+the pelvis's x, y relative to that centre. The true target's region trains it; the
+predicted one (``ground``) is used when sampling.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from jaxtyping import Bool, Float, Int
+from torch import Tensor, nn
+
+from humanise.model.config import ModelConfig
+from humanise.model.fusion import FUSIONS, mlp
+from humanise.model.motion_vae import MotionDecoder, MotionEncoder
+from humanise.model.representation import MotionRepresentation
+from humanise.model.scene_encoder import build_scene_encoder
+from humanise.model.scene_points import feature_count
+
+REGION_RADIUS = 0.75
+"""Metres around the best-scored token that make up a predicted target region."""
+
+
+@dataclass
+class SceneInput:
+    """A batch of scenes in the model frame: points (for the encoder and the grounded
+    variant's local geometry) and, when cached, the frozen encoder's tokens."""
+
+    xyz: Float[Tensor, "B N 3"]
+    features: Float[Tensor, "B N C"]
+    instance: Int[Tensor, "B N"]
+    tokens: Float[Tensor, "B S E"] | None = None
+    token_xyz: Float[Tensor, "B S 3"] | None = None
+    token_index: Int[Tensor, "B S"] | None = None
+
+
+@dataclass
+class Condition:
+    vector: Float[Tensor, "B C"]
+    scene_tokens: Float[Tensor, "B S W"]
+    token_xyz: Float[Tensor, "B S 3"]
+    token_instance: Int[Tensor, "B S"]
+    attention: Float[Tensor, "B S"] | None
+    target_centre: Float[Tensor, "B 3"] | None
+    action_logits: Float[Tensor, "B A"] | None
+    grounding_logits: Float[Tensor, "B S"] | None
+
+
+@dataclass
+class Output:
+    motion: Float[Tensor, "B T D"]
+    mu: Float[Tensor, "B Z"]
+    log_var: Float[Tensor, "B Z"]
+    condition: Condition
+    region_centre: Float[Tensor, "B 3"] | None
+
+
+class HumaniseCVAE(nn.Module):
+    def __init__(self, config: ModelConfig, text_width: int) -> None:
+        super().__init__()
+        self.config = config
+        self.text_width = text_width
+        width, cond = config.width, config.condition_width
+        self.representation = MotionRepresentation(config.motion.representation)
+        motion_dim = self.representation.dim
+        self.scene_encoder = build_scene_encoder(config.scene)
+        self.scene_proj = nn.Linear(config.scene.width, width)
+        self.scene_position = mlp(3, width, width)
+        self.text_proj = nn.Linear(text_width, width)
+        self.fusion = FUSIONS[config.fusion](width, config.heads, config.dropout)
+        self.condition_fc = mlp(2 * width + config.num_betas, cond, cond)
+        self.target_head = mlp(cond, cond, 3) if config.target_head else None
+        self.action_head = (mlp(cond, cond, len(config.actions))
+                            if config.action_head and len(config.actions) > 1 else None)
+        self.grounding_head = mlp(2 * width, width, 1) if config.grounded else None
+        self.motion_encoder = MotionEncoder(motion_dim, cond, config.gru_hidden, config.latent)
+        self.latent_proj = nn.Linear(config.latent, width)
+        self.condition_proj = nn.Linear(cond, width)
+        if config.grounded:
+            self.centre_proj = mlp(3, width, width)
+            self.local_geometry = mlp(3 + feature_count(config.scene.use_color), width, width)
+        self.decoder = MotionDecoder(motion_dim, width, config.heads, config.decoder_layers,
+                                     config.decoder_ff, config.dropout)
+
+    # ------------------------------------------------------------------ condition
+    def encode_scene(self, scene: SceneInput) -> tuple[Tensor, Tensor, Tensor]:
+        """Scene tokens ``[B,S,E]``, their positions and their indices into the points."""
+        if scene.tokens is not None:
+            assert scene.token_xyz is not None and scene.token_index is not None
+            return scene.tokens, scene.token_xyz, scene.token_index
+        out = self.scene_encoder(scene.xyz, scene.features)
+        return out.tokens, out.xyz, out.index
+
+    def condition(self, scene: SceneInput, words: Float[Tensor, "B L H"],
+                  word_mask: Bool[Tensor, "B L"], betas: Float[Tensor, "B S"]) -> Condition:
+        tokens, token_xyz, token_index = self.encode_scene(scene)
+        token_instance = torch.gather(scene.instance, 1, token_index)
+        scene_tokens = self.scene_proj(tokens) + self.scene_position(token_xyz)
+        fused = self.fusion(scene_tokens, token_xyz, self.text_proj(words), word_mask)
+        vector = self.condition_fc(torch.cat([fused.scene, fused.language, betas], -1))
+        grounding = None
+        if self.grounding_head is not None:
+            language = fused.language[:, None].expand_as(fused.scene_tokens)
+            grounding = self.grounding_head(
+                torch.cat([fused.scene_tokens, language], -1))[..., 0]
+        return Condition(
+            vector=vector, scene_tokens=fused.scene_tokens, token_xyz=token_xyz,
+            token_instance=token_instance, attention=fused.attention,
+            target_centre=None if self.target_head is None else self.target_head(vector),
+            action_logits=None if self.action_head is None else self.action_head(vector),
+            grounding_logits=grounding)
+
+    # ------------------------------------------------------------------ grounding
+    @staticmethod
+    def target_tokens(condition: Condition, target_id: Int[Tensor, " B"],
+                      target_centre: Float[Tensor, "B 3"]) -> Float[Tensor, "B S"]:
+        """The true target as a distribution over tokens: uniform over the tokens on the
+        target object, or all on the token nearest its centre when none is on it."""
+        on_target = condition.token_instance == target_id[:, None]
+        nearest = (condition.token_xyz - target_centre[:, None]).norm(dim=-1).argmin(1)
+        none = ~on_target.any(1)
+        on_target[none, nearest[none]] = True
+        weights = on_target.float()
+        return weights / weights.sum(1, keepdim=True)
+
+    @classmethod
+    def true_region(cls, condition: Condition, target_id: Int[Tensor, " B"],
+                    target_centre: Float[Tensor, "B 3"]) -> Float[Tensor, "B 3"]:
+        """The target region's centre: the mean position of its tokens."""
+        weights = cls.target_tokens(condition, target_id, target_centre)
+        return (weights[..., None] * condition.token_xyz).sum(1)
+
+    @staticmethod
+    def predicted_region(condition: Condition) -> Float[Tensor, "B 3"]:
+        """The centre of the tokens within ``REGION_RADIUS`` of the best-scored one,
+        weighted by their scores."""
+        assert condition.grounding_logits is not None
+        scores = condition.grounding_logits.softmax(-1)
+        best = condition.token_xyz[torch.arange(len(scores)), scores.argmax(-1)]
+        near = (condition.token_xyz - best[:, None]).norm(dim=-1) <= REGION_RADIUS
+        weights = scores * near
+        return (weights[..., None] * condition.token_xyz).sum(1) / weights.sum(1, keepdim=True)
+
+    # ------------------------------------------------------------------ decoding
+    def memory(self, z: Float[Tensor, "B Z"], condition: Condition, scene: SceneInput,
+               region: Float[Tensor, "B 3"] | None) -> Float[Tensor, "B M W"]:
+        parts = [self.latent_proj(z), self.condition_proj(condition.vector)]
+        if self.config.grounded:
+            assert region is not None
+            parts += [self.centre_proj(region), self._local_geometry(scene, region)]
+        return torch.stack(parts, dim=1)
+
+    def _local_geometry(self, scene: SceneInput, centre: Float[Tensor, "B 3"]
+                        ) -> Float[Tensor, "B W"]:
+        count = min(self.config.local_points, scene.xyz.shape[1])
+        near = (scene.xyz - centre[:, None]).norm(dim=-1).topk(count, largest=False).indices
+        xyz = torch.gather(scene.xyz, 1, near[..., None].expand(-1, -1, 3)) - centre[:, None]
+        feats = torch.gather(scene.features, 1,
+                             near[..., None].expand(-1, -1, scene.features.shape[-1]))
+        return self.local_geometry(torch.cat([xyz, feats], -1)).max(dim=1).values
+
+    def decode(self, z: Float[Tensor, "B Z"], condition: Condition, scene: SceneInput,
+               region: Float[Tensor, "B 3"] | None, frames: int) -> Float[Tensor, "B T D"]:
+        motion = self.decoder(self.memory(z, condition, scene, region), frames)
+        if region is not None:  # the grounded decoder places the pelvis relative to it
+            offset = torch.zeros_like(motion)
+            offset[..., :2] = region[:, None, :2]
+            motion = motion + offset
+        return motion
+
+    def forward(self, scene: SceneInput, words: Tensor, word_mask: Tensor, betas: Tensor,
+                motion: Float[Tensor, "B T D"], mask: Bool[Tensor, "B T"],
+                target_id: Int[Tensor, " B"], target_centre: Float[Tensor, "B 3"],
+                sample_posterior: bool = True) -> Output:
+        """Reconstruct ``motion`` through the posterior (training and validation)."""
+        condition = self.condition(scene, words, word_mask, betas)
+        mu, log_var = self.motion_encoder(motion, mask, condition.vector)
+        z = mu + torch.randn_like(mu) * (0.5 * log_var).exp() if sample_posterior else mu
+        region = (self.true_region(condition, target_id, target_centre)
+                  if self.config.grounded else None)
+        out = self.decode(z, condition, scene, region, motion.shape[1])
+        return Output(out, mu, log_var, condition, region)
+
+    @torch.no_grad()
+    def sample(self, scene: SceneInput, words: Tensor, word_mask: Tensor, betas: Tensor,
+               frames: int, generator: torch.Generator | None = None,
+               region: Float[Tensor, "B 3"] | None = None
+               ) -> tuple[Float[Tensor, "B T D"], Condition, Tensor | None]:
+        """One motion per batch row from the prior; the grounded variant uses the
+        predicted target region unless ``region`` is given (Table A3's true-target
+        baseline)."""
+        condition = self.condition(scene, words, word_mask, betas)
+        if self.config.grounded and region is None:
+            region = self.predicted_region(condition)
+        z = torch.randn(len(betas), self.config.latent, generator=generator,
+                        device=betas.device)
+        return self.decode(z, condition, scene, region, frames), condition, region

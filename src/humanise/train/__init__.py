@@ -1,0 +1,1 @@
+"""Training: the loop, distributed data parallel, checkpoints, scene pre-training."""

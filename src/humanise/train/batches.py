@@ -1,0 +1,215 @@
+"""Training data: a dataset split as clips in their scenes' model frames, and batches.
+
+``TrainingData.load`` reads a split once (motions, targets, sentences, and each scene's
+fixed sample of points); ``make_batch`` pads clips to the longest, applies the joint yaw
+and shift of scene and motion, and gathers cached scene tokens and text features.
+"""
+
+from __future__ import annotations
+
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from jaxtyping import Float
+from torch import Tensor
+
+from humanise.errors import UserError
+from humanise.geometry.rotations import axis_angle_to_matrix
+from humanise.model.config import ModelConfig
+from humanise.model.inputs import ModelScene, yaw_matrix
+from humanise.model.network import SceneInput
+from humanise.model.representation import MotionRepresentation
+from humanise.model.text_encoder import TextFeatureCache
+
+
+def scene_seed(seed: int, scene_id: str) -> int:
+    """The seed of a scene's point sample: from the run's seed and the scene's id only."""
+    return (seed * 1_000_003 + zlib.crc32(scene_id.encode())) % (2**32)
+
+
+def crop(frames: int, max_frames: int, action: str) -> slice:
+    """The frames a clip keeps: the first ``max_frames`` for stand up (its anchor is the
+    first frame), the last ones otherwise (their anchor is the last)."""
+    if frames <= max_frames:
+        return slice(0, frames)
+    return slice(0, max_frames) if action == "stand_up" else slice(frames - max_frames, frames)
+
+
+@dataclass
+class Clip:
+    scene: int
+    sample_id: str
+    text: str
+    action: int
+    pelvis: Float[np.ndarray, "T 3"]
+    rotvec: Float[np.ndarray, "T 22 3"]
+    betas: Float[np.ndarray, " S"]
+    rest_pelvis: Float[np.ndarray, " 3"]
+    target_id: int
+    target_centre: Float[np.ndarray, " 3"]
+
+
+@dataclass
+class TrainingData:
+    scenes: list[ModelScene]
+    clips: list[Clip]
+
+    @property
+    def texts(self) -> list[str]:
+        return [c.text for c in self.clips]
+
+    @classmethod
+    def load(cls, root: Path, split: str, config: ModelConfig, seed: int,
+             body_backend: str = "anny") -> TrainingData:
+        from humanise import body
+        from humanise.data import open_dataset
+
+        dataset = open_dataset(root)
+        wanted = [i for i, r in enumerate(dataset.metadata())
+                  if r["split"] == split and r["action"] in config.actions]
+        scenes: list[ModelScene] = []
+        scene_index: dict[str, int] = {}
+        records = [dataset[i] for i in wanted]
+        model = body.load(body_backend)
+        betas = np.stack([r["motion"].betas for r in records]) if records else np.zeros((0, 6))
+        if records and betas.shape[1] != config.num_betas:
+            raise UserError(f"the dataset's bodies have {betas.shape[1]} shape parameters; "
+                            f"the model takes {config.num_betas}", root)
+        rest = _rest_pelvis(model, betas)
+        clips = []
+        for record, rest_pelvis in zip(records, rest, strict=True):
+            sid = record["scene_id"]
+            if sid not in scene_index:
+                scene_index[sid] = len(scenes)
+                scenes.append(ModelScene.from_scene(
+                    dataset.scene(sid), config.scene.num_points, scene_seed(seed, sid),
+                    config.scene.use_color))
+            model_scene = scenes[scene_index[sid]]
+            motion = record["motion"]
+            keep = crop(motion.num_frames, config.motion.max_frames, record["action"])
+            target = dataset.scene(sid).object(record["target_object_id"])
+            clips.append(Clip(
+                scene=scene_index[sid], sample_id=record["sample_id"], text=record["text"],
+                action=config.actions.index(record["action"]),
+                pelvis=model_scene.to_model(motion.trans[keep] + rest_pelvis).astype(np.float32),
+                rotvec=np.concatenate([motion.global_orient[keep, None],
+                                       motion.body_pose[keep]], 1).astype(np.float32),
+                betas=motion.betas.astype(np.float32), rest_pelvis=rest_pelvis,
+                target_id=int(record["target_object_id"]),
+                target_centre=model_scene.to_model(target.center).astype(np.float32)))
+        return cls(scenes, clips)
+
+
+def _rest_pelvis(model, betas: np.ndarray) -> np.ndarray:
+    if len(betas) == 0:
+        return np.zeros((0, 3), np.float32)
+    unique, inverse = np.unique(betas, axis=0, return_inverse=True)
+    with torch.no_grad():
+        rest = model.rest_joints(torch.as_tensor(unique, dtype=model.dtype))[:, 0]
+    return rest.cpu().numpy().astype(np.float32)[inverse.reshape(-1)]
+
+
+@dataclass(frozen=True)
+class Augment:
+    """One clip's joint transform of scene and motion: yaw bin and x, y shift."""
+
+    yaw_bin: int = 0
+    shift: tuple[float, float] = (0.0, 0.0)
+
+
+def draw_augments(rng: np.random.Generator, count: int, yaw_bins: int,
+                  max_shift: float) -> list[Augment]:
+    bins = rng.integers(0, yaw_bins, count) if yaw_bins > 1 else np.zeros(count, int)
+    shifts = rng.uniform(-max_shift, max_shift, (count, 2)) if max_shift > 0 else \
+        np.zeros((count, 2))
+    return [Augment(int(b), (float(s[0]), float(s[1]))) for b, s in zip(bins, shifts,
+                                                                           strict=True)]
+
+
+class TokenCache:
+    """A frozen scene encoder's tokens per (scene, yaw bin), computed once. The encoder
+    sees relative positions only, so a shift moves token positions and nothing else."""
+
+    def __init__(self, encoder: torch.nn.Module, scenes: list[ModelScene], yaw_bins: int,
+                 device: torch.device) -> None:
+        self.encoder, self.scenes, self.yaw_bins, self.device = encoder, scenes, yaw_bins, device
+        self._tokens: dict[tuple[int, int], tuple[Tensor, Tensor, Tensor]] = {}
+
+    @torch.no_grad()
+    def get(self, scene: int, yaw_bin: int) -> tuple[Tensor, Tensor, Tensor]:
+        key = (scene, yaw_bin)
+        if key not in self._tokens:
+            xyz, features = scene_tensors(self.scenes[scene], yaw_bin, self.yaw_bins,
+                                          self.device)
+            self.encoder.eval()
+            out = self.encoder(xyz[None], features[None])
+            self._tokens[key] = (out.tokens[0], out.xyz[0], out.index[0])
+        return self._tokens[key]
+
+
+def scene_tensors(scene: ModelScene, yaw_bin: int, yaw_bins: int,
+                  device: torch.device) -> tuple[Tensor, Tensor]:
+    rotation = yaw_matrix(2 * np.pi * yaw_bin / max(yaw_bins, 1))
+    xyz = torch.as_tensor((scene.xyz @ rotation.T).astype(np.float32), device=device)
+    return xyz, torch.as_tensor(scene.features, device=device)
+
+
+def make_batch(data: TrainingData, indices: list[int], augments: list[Augment],
+               yaw_bins: int, representation: MotionRepresentation, texts: TextFeatureCache,
+               tokens: TokenCache | None, device: torch.device) -> dict[str, Any]:
+    """The inputs of ``HumaniseCVAE.forward`` and ``cvae_loss`` for clips ``indices``."""
+    clips = [data.clips[i] for i in indices]
+    frames = max(len(c.pelvis) for c in clips)
+    batch = len(clips)
+    pelvis = np.zeros((batch, frames, 3), np.float32)
+    rotvec = np.zeros((batch, frames, 22, 3), np.float32)
+    mask = np.zeros((batch, frames), bool)
+    for i, clip in enumerate(clips):
+        n = len(clip.pelvis)
+        pelvis[i, :n], rotvec[i, :n], mask[i, :n] = clip.pelvis, clip.rotvec, True
+        pelvis[i, n:], rotvec[i, n:] = clip.pelvis[-1], clip.rotvec[-1]  # padding: held
+    yaws = np.array([2 * np.pi * a.yaw_bin / max(yaw_bins, 1) for a in augments])
+    R = torch.as_tensor(np.stack([yaw_matrix(y) for y in yaws]), dtype=torch.float32)
+    shift = torch.zeros(batch, 3)
+    shift[:, :2] = torch.as_tensor([a.shift for a in augments], dtype=torch.float32)
+
+    rotations = axis_angle_to_matrix(torch.as_tensor(rotvec))
+    rotations[:, :, 0] = R[:, None] @ rotations[:, :, 0]
+    pelvis_t = torch.einsum("bij,btj->bti", R, torch.as_tensor(pelvis)) + shift[:, None]
+    centre = torch.einsum("bij,bj->bi", R, torch.as_tensor(
+        np.stack([c.target_centre for c in clips]))) + shift
+
+    xyz, features, instance = [], [], []
+    cached: list[tuple[Tensor, Tensor, Tensor]] = []
+    for clip, aug, s in zip(clips, augments, shift, strict=True):
+        scene = data.scenes[clip.scene]
+        points, feats = scene_tensors(scene, aug.yaw_bin, yaw_bins, torch.device("cpu"))
+        xyz.append(points + s)
+        features.append(feats)
+        instance.append(torch.as_tensor(scene.instance))
+        if tokens is not None:
+            tok, tok_xyz, tok_index = tokens.get(clip.scene, aug.yaw_bin)
+            cached.append((tok, tok_xyz + s.to(tok_xyz.device), tok_index))
+    scene_input = SceneInput(xyz=torch.stack(xyz).to(device),
+                             features=torch.stack(features).to(device),
+                             instance=torch.stack(instance).to(device))
+    if cached:
+        scene_input.tokens = torch.stack([c[0] for c in cached]).to(device)
+        scene_input.token_xyz = torch.stack([c[1] for c in cached]).to(device)
+        scene_input.token_index = torch.stack([c[2] for c in cached]).to(device)
+    words, word_mask = texts.batch([c.text for c in clips])
+    return {
+        "scene": scene_input,
+        "words": words.to(device), "word_mask": word_mask.to(device),
+        "betas": torch.as_tensor(np.stack([c.betas for c in clips])).to(device),
+        "motion": representation.encode(pelvis_t, rotations).to(device),
+        "mask": torch.as_tensor(mask).to(device),
+        "rest_pelvis": torch.as_tensor(np.stack([c.rest_pelvis for c in clips])).to(device),
+        "target_id": torch.as_tensor([c.target_id for c in clips]).to(device),
+        "target_centre": centre.to(device),
+        "action": torch.as_tensor([c.action for c in clips]).to(device),
+    }

@@ -1,0 +1,75 @@
+"""The training configuration: the model's config, the loss weights and the optimiser and
+data settings, saved with a version field as ``RUN/config.json``."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, Literal
+
+from humanise.model.config import LossConfig, ModelConfig, as_dict, from_dict
+
+CONFIG_FORMAT = "humanise.train_config"
+CONFIG_VERSION = 1
+
+
+@dataclasses.dataclass(frozen=True)
+class OptimConfig:
+    lr: float = 1e-4
+    """Adam learning rate."""
+    weight_decay: float = 0.0
+    """Adam weight decay."""
+    batch_size: int = 24
+    """Clips per step (over all processes)."""
+    epochs: int = 150
+    """Passes over the train split (``--epochs``); ``max_steps`` stops earlier."""
+    max_steps: int | None = None
+    """Stop after this many optimiser steps (``--max-steps``)."""
+    grad_clip: float = 1.0
+    """Clip the gradient norm to this (0: no clipping)."""
+    patience: int = 10
+    """Stop when the val loss has not improved for this many epochs (0: never)."""
+    amp: bool = True
+    """bf16 autocast on CUDA (ignored on the CPU)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class DataConfig:
+    yaw_augment: bool = True
+    """Rotate scene and motion jointly by a random yaw about z."""
+    yaw_bins: int = 8
+    """Yaws are drawn from this many bins, so a frozen encoder's tokens can be cached per
+    scene and bin."""
+    shift_augment: float = 0.5
+    """Shift scene and motion jointly by up to this many metres in x and y."""
+    val_every: int = 1
+    """Evaluate on the val split every this many epochs."""
+    log_every: int = 10
+    """Write a metrics.jsonl line every this many steps."""
+    checkpoint_every: int = 200
+    """Save a resumable checkpoint every this many steps (and at every epoch end)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainConfig:
+    model: ModelConfig = dataclasses.field(default_factory=ModelConfig)
+    loss: LossConfig = dataclasses.field(default_factory=LossConfig)
+    optim: OptimConfig = dataclasses.field(default_factory=OptimConfig)
+    data: DataConfig = dataclasses.field(default_factory=DataConfig)
+    seed: int = 0
+    """Seed of every random choice of the run (initialisation, order, augmentation)."""
+    device: Literal["cpu", "cuda"] = "cpu"
+    """Where to train."""
+
+    def to_json(self) -> dict[str, Any]:
+        return {"format": CONFIG_FORMAT, "version": CONFIG_VERSION, **as_dict(self)}
+
+    @classmethod
+    def from_json(cls, values: dict[str, Any]) -> TrainConfig:
+        """Raises ``ValueError`` for another format or version, or unknown fields."""
+        if values.get("format") != CONFIG_FORMAT:
+            raise ValueError("not a humanise training config")
+        if values.get("version") != CONFIG_VERSION:
+            raise ValueError(f"training config version {values.get('version')!r}; this "
+                             f"humanise reads version {CONFIG_VERSION}")
+        body = {k: v for k, v in values.items() if k not in ("format", "version")}
+        return from_dict(cls, body)
