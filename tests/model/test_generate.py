@@ -73,6 +73,11 @@ def test_cli_writes_a_k_sample_motion_file(tiny_run, tmp_path, capsys):
     assert str(arrays["text"]) == "lie down on the bed"
     assert arrays["target_centre"].shape == (3,)
     assert arrays["attention"].ndim == 1
+    strip = tmp_path / "gen.png"  # render shows sample 2 with the attention overlay
+    assert main(["render", "--scene", "procedural:1", "--motion", str(out), "--sample-index",
+                 "2", "--attention", str(out), "--strip", "2", "--size", "96x72",
+                 "--out", str(strip)]) == 0
+    assert strip.stat().st_size > 0
 
 
 def test_long_text_is_truncated_with_a_warning(generator, room, caplog):

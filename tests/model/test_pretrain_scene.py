@@ -160,7 +160,8 @@ def test_metrics_and_augmentation_are_what_they_say(rng):
     assert segmentation_scores(confusion_matrix(pred, torch.zeros_like(labels))) == {
         "accuracy": None, "miou": None}
     logits = torch.randn(1, 6, 41, requires_grad=True)
-    assert float(segmentation_loss(logits, torch.zeros(1, 6, dtype=torch.long))) == 0.0
+    unlabelled = segmentation_loss(logits, torch.zeros(1, 6, dtype=torch.long))
+    assert unlabelled.requires_grad and float(unlabelled.detach()) == 0.0
     xyz = rng.uniform(size=(50, 3)).astype(np.float32)
     turned = yaw_rotate(xyz, 1.1)
     np.testing.assert_allclose(turned[:, 2], xyz[:, 2])

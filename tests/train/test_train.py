@@ -169,3 +169,12 @@ def test_a_second_run_into_a_used_folder_is_refused(trained, tiny_dataset, capsy
     status = main(["train", "--data", str(tiny_dataset), "--out", str(trained), *TINY])
     err = capsys.readouterr().err.strip()
     assert status == 2 and "--resume" in err and len(err.splitlines()) == 1
+
+
+def test_the_cosine_schedule_decays_to_zero_and_constant_stays():
+    from humanise.train.loop import learning_rate_factor
+
+    cosine = presets.override(presets.get("tiny"), ["optim.schedule=cosine"])
+    assert [learning_rate_factor(cosine, s, 10) for s in (0, 5, 10)] == pytest.approx(
+        [1.0, 0.5, 0.0])
+    assert learning_rate_factor(presets.get("tiny"), 7, 10) == 1.0

@@ -40,8 +40,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                              "opaque)")
     parser.add_argument("--frame", type=int, metavar="T",
                         help="frame of a single .png (default: the anchor frame)")
-    parser.add_argument("--attention", type=Path, metavar="W.npy",
-                        help="colour the scene points by these per-point weights ([N] floats)")
+    parser.add_argument("--attention", type=Path, metavar="W",
+                        help="colour the scene points by per-point weights: a .npy of [N] "
+                             "floats, or a humanise generate .npz (its [CLS] attention)")
     parser.add_argument("--fps", type=finite_float(1.0, MAX_VIDEO_FPS),
                         help="video frame rate, 1 to 240 (default: the motion's; another "
                              "rate resamples the motion)")
@@ -58,7 +59,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run_render(args: argparse.Namespace) -> int:
     from humanise import body
-    from humanise.io_utils import read_npy
     from humanise.motion import load_motion
     from humanise.motion.types import check_body
     from humanise.viz.render import RenderOptions, check_output, parse_size, render_to_file
@@ -70,7 +70,6 @@ def run_render(args: argparse.Namespace) -> int:
     scene = load_scene_spec(args.scene)
     weights = None
     if args.attention is not None:
-        read_npy(args.attention, "attention weights file")  # size and type, before loading
         weights = load_weights(args.attention, scene.num_points)
     options = RenderOptions(width=width, height=height, view=args.view, lod=args.mesh,
                             cut_walls=not args.keep_walls, time_label=not args.no_time_label)

@@ -141,14 +141,17 @@ class TokenCache:
 
     @torch.no_grad()
     def get(self, scene: int, yaw_bin: int) -> tuple[Tensor, Tensor, Tensor]:
-        key = (scene, yaw_bin)
-        if key not in self._tokens:
-            xyz, features = scene_tensors(self.scenes[scene], yaw_bin, self.yaw_bins,
-                                          self.device)
+        """The tokens of ``scene`` turned by ``yaw_bin``; the first request of a scene
+        encodes all its bins in one batch."""
+        if (scene, yaw_bin) not in self._tokens:
+            views = [scene_tensors(self.scenes[scene], b, self.yaw_bins, self.device)
+                     for b in range(self.yaw_bins)]
             self.encoder.eval()
-            out = self.encoder(xyz[None], features[None])
-            self._tokens[key] = (out.tokens[0], out.xyz[0], out.index[0])
-        return self._tokens[key]
+            out = self.encoder(torch.stack([v[0] for v in views]),
+                               torch.stack([v[1] for v in views]))
+            for b in range(self.yaw_bins):
+                self._tokens[(scene, b)] = (out.tokens[b], out.xyz[b], out.index[b])
+        return self._tokens[(scene, yaw_bin)]
 
 
 def scene_tensors(scene: ModelScene, yaw_bin: int, yaw_bins: int,

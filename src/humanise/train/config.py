@@ -24,6 +24,8 @@ class OptimConfig:
     """Passes over the train split (``--epochs``); ``max_steps`` stops earlier."""
     max_steps: int | None = None
     """Stop after this many optimiser steps (``--max-steps``)."""
+    schedule: Literal["constant", "cosine"] = "constant"
+    """Learning rate over the run: constant, or a cosine decay to 0 at the last step."""
     grad_clip: float = 1.0
     """Clip the gradient norm to this (0: no clipping)."""
     patience: int = 10

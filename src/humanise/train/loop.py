@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import os
 import time
 from dataclasses import dataclass
@@ -70,6 +71,14 @@ def build_model(config: TrainConfig, text_width: int, device: torch.device) -> H
     return model
 
 
+def learning_rate_factor(config: TrainConfig, step: int, total: int) -> float:
+    """The schedule's factor on the base learning rates at ``step`` (stateless, so a
+    resumed run follows the same curve)."""
+    if config.optim.schedule == "cosine":
+        return 0.5 * (1.0 + math.cos(math.pi * min(step, total) / max(total, 1)))
+    return 1.0
+
+
 def _optimizer(model: HumaniseCVAE, config: TrainConfig) -> torch.optim.Optimizer:
     encoder = [p for p in model.scene_encoder.parameters() if p.requires_grad]
     ids = {id(p) for p in model.scene_encoder.parameters()}
@@ -120,6 +129,7 @@ def train(data: Path, out: Path, config: TrainConfig, *, resume: bool = False,
 
     model = build_model(config, text.width, world.device)
     optimizer = _optimizer(model, config)
+    base_lrs = [group["lr"] for group in optimizer.param_groups]
     state = State()
     if resume:
         tensors, meta = checkpoint.load(out / "last", kind="resume")
@@ -181,6 +191,9 @@ def train(data: Path, out: Path, config: TrainConfig, *, resume: bool = False,
                 terms = _loss(net, model, batch, config, markers)
             optimizer.zero_grad(set_to_none=True)
             terms["loss"].backward()
+            factor = learning_rate_factor(config, state.step, total)
+            for group, base in zip(optimizer.param_groups, base_lrs, strict=True):
+                group["lr"] = base * factor
             if config.optim.grad_clip > 0:
                 nn.utils.clip_grad_norm_(model.parameters(), config.optim.grad_clip)
             optimizer.step()
@@ -192,6 +205,7 @@ def train(data: Path, out: Path, config: TrainConfig, *, resume: bool = False,
             if world.main and (state.step % config.data.log_every == 0 or state.step == 1):
                 row = {"step": state.step, "epoch": state.epoch,
                        **{k: round(float(v.detach()), 6) for k, v in terms.items()},
+                       "lr": optimizer.param_groups[0]["lr"],
                        "seconds": round(time.perf_counter() - started, 2)}
                 _append(metrics_file, row, writer)
             if state.step % config.data.checkpoint_every == 0:

@@ -45,7 +45,8 @@ def cpu() -> TrainConfig:
                                      planes=(32, 64, 128, 256), strides=(1, 4, 4, 4),
                                      neighbours=(8, 16, 16, 16)),
         ),
-        optim=OptimConfig(lr=5e-4, batch_size=32, epochs=40, patience=6),
+        optim=OptimConfig(lr=5e-4, batch_size=32, epochs=3, schedule="cosine", patience=0),
+        data=DataConfig(yaw_bins=4),  # the token cache: 4 encodings per scene
     )
 
 

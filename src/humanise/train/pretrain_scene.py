@@ -279,7 +279,9 @@ def save_encoder(out: Path, encoder: nn.Module) -> str:
              for name, value in encoder.state_dict().items()}
     path = out / WEIGHTS_FILE
     with atomic_path(path) as tmp:
-        save_file(state, str(tmp), metadata={"format": FORMAT, "version": str(VERSION)})
+        # one metadata entry: safetensors writes several in a random order, and the file's
+        # checksum (in encoder.json, and a cache key) must depend on the weights alone
+        save_file(state, str(tmp), metadata={"format": f"{FORMAT}/{VERSION}"})
         digest = _sha256(tmp)
     return digest
 

@@ -11,7 +11,7 @@ import numpy as np
 from jaxtyping import Float
 
 from humanise.errors import UserError
-from humanise.io_utils import read_npy
+from humanise.io_utils import read_npy, read_npz
 from humanise.motion.types import Motion
 from humanise.scene.types import Scene
 
@@ -54,12 +54,20 @@ def load_motion_files(paths: list[Path]) -> list[tuple[str, Motion]]:
 
 
 def load_weights(path: str | Path, num_points: int) -> Float[np.ndarray, " N"]:
-    """Per-point weights from a ``.npy`` file holding ``[N]`` (or ``[N, 1]``) finite floats,
-    one per scene point."""
+    """Per-point weights, one per scene point: a ``.npy`` file holding ``[N]`` (or
+    ``[N, 1]``) finite floats, or the ``attention`` array of a ``humanise generate`` file."""
     path = Path(path)
-    if path.suffix.lower() != ".npy":
-        raise UserError("attention weights must be a .npy file", path)
-    weights = read_npy(path, "attention weights file")  # sizes checked before loading
+    suffix = path.suffix.lower()
+    if suffix == ".npz":
+        arrays = read_npz(path, "generation file", keys=("attention",))
+        if "attention" not in arrays:
+            raise UserError("no attention in this file (humanise generate writes one, "
+                            "except for the concatenation ablation)", path)
+        weights = arrays["attention"]
+    elif suffix == ".npy":
+        weights = read_npy(path, "attention weights file")  # sizes checked before loading
+    else:
+        raise UserError("attention weights must be a .npy file or a generation .npz", path)
     if weights.ndim == 2 and weights.shape[1] == 1:
         weights = weights[:, 0]
     if weights.ndim != 1 or not np.issubdtype(weights.dtype, np.number):

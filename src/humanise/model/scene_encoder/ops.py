@@ -75,7 +75,8 @@ def gather_points(values: Float[Tensor, "B N C"], index: Int[Tensor, "B ..."]
     shape ``[B, ...]``."""
     b, n, c = values.shape
     offset = (torch.arange(b, device=index.device) * n).view(b, *([1] * (index.dim() - 1)))
-    return values.reshape(b * n, c)[index + offset]
+    flat = (index + offset).reshape(-1)
+    return values.reshape(b * n, c).index_select(0, flat).view(*index.shape, c)
 
 
 class KNN(NamedTuple):

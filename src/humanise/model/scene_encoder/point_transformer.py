@@ -86,8 +86,11 @@ class PointTransformerLayer(nn.Module):
         self.channels = channels
         self.phi = nn.Linear(channels, channels)
         self.psi_alpha = nn.Linear(channels, 2 * channels)  # psi and alpha, gathered at once
+        # no bias on delta's last layer: the BatchNorm of gamma removes a constant from the
+        # relation and alpha's bias already adds one to the value (and a [B, N, K, C] bias
+        # costs a pass over the largest tensor of the network)
         self.theta = nn.Sequential(nn.Linear(3, 3), PointNorm(3), nn.ReLU(inplace=True),
-                                   nn.Linear(3, channels))
+                                   nn.Linear(3, channels, bias=False))
         self.gamma = nn.Sequential(PointNorm(channels), nn.ReLU(inplace=True),
                                    nn.Linear(channels, weights), PointNorm(weights),
                                    nn.ReLU(inplace=True), nn.Linear(weights, weights))
@@ -99,7 +102,7 @@ class PointTransformerLayer(nn.Module):
         b, n, k = idx.shape
         delta = self.theta(offsets)  # [B, N, K, C]
         psi, alpha = gather_points(self.psi_alpha(x), idx).split(self.channels, dim=-1)
-        relation = self.phi(x).unsqueeze(2) - psi + delta
+        relation = (delta - psi).add_(self.phi(x).unsqueeze(2))  # in place on a new tensor
         weight = self.gamma(relation).softmax(dim=2)  # [B, N, K, C / groups]
         value = (alpha + delta).view(b, n, k, self.groups, -1)
         return (value * weight.unsqueeze(3)).sum(dim=2).reshape(b, n, -1)
