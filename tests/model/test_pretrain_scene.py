@@ -214,3 +214,23 @@ def test_cli_help_and_a_short_run(tiny_dataset, tmp_path, capsys):
     meta = json.loads((enc / "encoder.json").read_text())
     assert meta["seed"] == 3 and "--max-steps 1" in meta["command"]
     assert load_pretrained(enc, TINY)
+
+
+def test_training_starts_from_the_pretrained_encoder_frozen_or_at_a_tenth_of_the_rate(
+        pretrained):
+    from humanise.train.loop import _optimizer, build_model
+
+    out = pretrained[0]
+    stored = load_pretrained(out, TINY)
+    frozen = presets.override(presets.get("tiny"), [f"model.scene.pretrained={out}"])
+    model = build_model(frozen, 384, torch.device("cpu"))
+    for name, value in model.scene_encoder.state_dict().items():
+        assert torch.equal(value, stored[name]), name
+    assert not any(p.requires_grad for p in model.scene_encoder.parameters())
+    assert len(_optimizer(model, frozen).param_groups) == 1
+    tuned = presets.override(frozen, ["model.scene.freeze=false", "optim.lr=0.002"])
+    model = build_model(tuned, 384, torch.device("cpu"))
+    groups = _optimizer(model, tuned).param_groups
+    assert [g["lr"] for g in groups] == pytest.approx([0.002, 0.0002])
+    encoder = {id(p) for p in model.scene_encoder.parameters()}
+    assert {id(p) for p in groups[1]["params"]} == encoder

@@ -1,0 +1,2 @@
+"""Evaluation: the paper's reconstruction and generation metrics as pure functions
+(``humanise.eval.metrics``), defined in docs/metrics.md."""
