@@ -191,3 +191,27 @@ def test_over_fits_one_batch():
         optimizer.step()
         losses.append(terms["loss"].item())
     assert losses[-1] < 0.3 * losses[0]
+
+
+def test_the_grounded_encoder_sees_the_motion_relative_to_the_target_region():
+    """z then holds where the body is relative to the target (the paper model's z holds
+    where it is in the room), so a sample from the prior ends near the target."""
+    config = tiny(grounded=True)
+    model = HumaniseCVAE(config, TEXT_WIDTH).eval()
+    inputs = random_inputs(config)
+    seen = []
+    model.motion_encoder.register_forward_hook(lambda m, args, out: seen.append(args[0]))
+    out = model(**inputs, sample_posterior=False)
+    region = out.region_centre
+    expected = inputs["motion"].clone()
+    expected[..., :2] -= region[:, None, :2]
+    torch.testing.assert_close(seen[0], expected)
+    # the decoder adds the region back: shifting the region shifts the pelvis x, y only
+    z = torch.zeros(3, config.latent)
+    shift = torch.tensor([0.7, -0.4, 0.0])
+    a = model.decoder(model.memory(z, out.condition, inputs["scene"], region), 5)
+    b = model.decode(z, out.condition, inputs["scene"], region, 5)
+    torch.testing.assert_close(b[..., :2], a[..., :2] + region[:, None, :2])
+    torch.testing.assert_close(b[..., 2:], a[..., 2:])
+    assert not torch.allclose(model.decode(z, out.condition, inputs["scene"], region + shift, 5),
+                              b)

@@ -8,8 +8,8 @@
     decoder(time codes | [z; condition (; target centre; local geometry)]) -> motion
 
 The grounded variant scores the fused scene tokens as the target; the decoder is also given
-the target region's centre and the geometry of the scene points around it, and predicts
-the pelvis's x, y relative to that centre. The true target's region trains it; the
+the target region's centre and the geometry of the scene points around it, and both the
+motion encoder and the decoder see the pelvis's x, y relative to that centre. The true target's region trains it; the
 predicted one (``ground``) is used when sampling.
 """
 
@@ -170,14 +170,24 @@ class HumaniseCVAE(nn.Module):
                              near[..., None].expand(-1, -1, scene.features.shape[-1]))
         return self.local_geometry(torch.cat([xyz, feats], -1)).max(dim=1).values
 
+    @staticmethod
+    def relative_to(motion: Float[Tensor, "B T D"], region: Float[Tensor, "B 3"] | None,
+                    sign: float = -1.0) -> Float[Tensor, "B T D"]:
+        """The motion with the region's x, y taken from its pelvis (``sign=+1``: added
+        back); unchanged without a region. The grounded variant encodes and decodes
+        motions relative to the target region, so z holds where the body is *relative to
+        the target*, and a sample from the prior ends near the target, not near where
+        training bodies are on average."""
+        if region is None:
+            return motion
+        offset = torch.zeros_like(motion)
+        offset[..., :2] = region[:, None, :2]
+        return motion + sign * offset
+
     def decode(self, z: Float[Tensor, "B Z"], condition: Condition, scene: SceneInput,
                region: Float[Tensor, "B 3"] | None, frames: int) -> Float[Tensor, "B T D"]:
         motion = self.decoder(self.memory(z, condition, scene, region), frames)
-        if region is not None:  # the grounded decoder places the pelvis relative to it
-            offset = torch.zeros_like(motion)
-            offset[..., :2] = region[:, None, :2]
-            motion = motion + offset
-        return motion
+        return self.relative_to(motion, region, sign=1.0)
 
     def forward(self, scene: SceneInput, words: Tensor, word_mask: Tensor, betas: Tensor,
                 motion: Float[Tensor, "B T D"], mask: Bool[Tensor, "B T"],
@@ -185,10 +195,11 @@ class HumaniseCVAE(nn.Module):
                 sample_posterior: bool = True) -> Output:
         """Reconstruct ``motion`` through the posterior (training and validation)."""
         condition = self.condition(scene, words, word_mask, betas)
-        mu, log_var = self.motion_encoder(motion, mask, condition.vector)
-        z = mu + torch.randn_like(mu) * (0.5 * log_var).exp() if sample_posterior else mu
         region = (self.true_region(condition, target_id, target_centre)
                   if self.config.grounded else None)
+        mu, log_var = self.motion_encoder(self.relative_to(motion, region), mask,
+                                          condition.vector)
+        z = mu + torch.randn_like(mu) * (0.5 * log_var).exp() if sample_posterior else mu
         out = self.decode(z, condition, scene, region, motion.shape[1])
         return Output(out, mu, log_var, condition, region)
 
