@@ -31,12 +31,25 @@ def goal_distance(vertices: Float[np.ndarray, "V 3"], faces: Int[np.ndarray, "F 
                   target_points: Float[np.ndarray, "P 3"],
                   around: Int[np.ndarray, "V D"] | None = None) -> float:
     """Shortest distance in metres from the target's points to the body surface (point to
-    triangle), 0 when a target point touches the surface or lies inside the body."""
+    triangle), 0 when a target point touches the surface or lies inside the body.
+
+    Exact, and fast for large targets: a point's distance to the surface is at least its
+    distance to the nearest vertex minus the longest edge, so only the points within that
+    margin of the best vertex distance, or inside the body's box, are tested exactly."""
+    from scipy.spatial import cKDTree
+
     if not len(target_points):
         return float("nan")
+    vertices = np.asarray(vertices, np.float64)
+    points = np.asarray(target_points, np.float64)
+    to_vertex, _ = cKDTree(vertices).query(points, k=1)
+    edges = vertices[faces] - vertices[np.roll(faces, 1, axis=1)]
+    longest = float(np.linalg.norm(edges, axis=-1).max())
+    lo, hi = vertices.min(0), vertices.max(0)
+    in_box = np.all((points >= lo) & (points <= hi), axis=1)
+    candidates = (to_vertex <= to_vertex.min() + longest) | in_box
     around = vertex_faces(faces, len(vertices)) if around is None else around
-    signed = signed_distance(np.asarray(target_points, np.float64),
-                             np.asarray(vertices, np.float64), faces, around)
+    signed = signed_distance(points[candidates], vertices, faces, around)
     return float(max(signed.min(), 0.0))
 
 

@@ -9,8 +9,8 @@
 
 The grounded variant scores the fused scene tokens as the target; the decoder is also given
 the target region's centre and the geometry of the scene points around it, and both the
-motion encoder and the decoder see the pelvis's x, y relative to that centre. The true target's region trains it; the
-predicted one (``ground``) is used when sampling.
+motion encoder and the decoder see the pelvis's x, y relative to that centre. The true
+target's region trains it; the predicted one (``predicted_region``) is used when sampling.
 """
 
 from __future__ import annotations
