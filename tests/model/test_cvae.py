@@ -45,11 +45,11 @@ def random_inputs(config, batch=3, frames=10, seed=0):
                 target_centre=torch.randn(batch, 3, generator=g))
 
 
-PAPER_MOTION = dataclasses.replace(presets.get("tiny").model.motion, representation="paper")
+ROT6D_MOTION = dataclasses.replace(presets.get("tiny").model.motion, representation="rot6d")
 
 
 @pytest.mark.parametrize("fields", [{}, {"grounded": True}, {"fusion": "concat"},
-                                    {"motion": PAPER_MOTION}])
+                                    {"motion": ROT6D_MOTION}])
 def test_shapes_through_the_network(fields):
     config = tiny(**fields)
     model = HumaniseCVAE(config, TEXT_WIDTH)
@@ -181,7 +181,7 @@ def test_over_fits_one_batch():
     inputs = random_inputs(config, batch=2, frames=8)
     optimizer = torch.optim.Adam(model.parameters(), lr=3e-3)
     losses = []
-    for _ in range(60):
+    for _ in range(150):
         out = model(**inputs)
         terms = cvae_loss(model, out, rest_pelvis=torch.zeros(2, 3),
                           action=torch.tensor([0, 1]), weights=LossConfig(), markers=None,

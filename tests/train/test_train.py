@@ -157,6 +157,8 @@ def test_a_batch_moves_scene_motion_and_target_together(tiny_dataset):
     (["--resume"], "nothing to resume"),
     (["--set", "model.nope=1"], "no such config field"),
     (["--set", "model.actions=[\"juggle\"]"], "train split has no samples"),
+    pytest.param(["--device", "cuda"], "no CUDA device",
+                 marks=pytest.mark.skipif(torch.cuda.is_available(), reason="CUDA is here")),
 ])
 def test_bad_input_gets_one_line(tiny_dataset, tmp_path, capsys, extra, message):
     status = main(["train", "--data", str(tiny_dataset), "--out", str(tmp_path / "r"), *TINY,

@@ -62,7 +62,7 @@ class TextEncoderConfig:
 
 @dataclasses.dataclass(frozen=True)
 class MotionConfig:
-    representation: Literal["paper", "rot6d"] = "rot6d"
+    representation: Literal["paper", "rot6d"] = "paper"
     """Per-frame parameters: ``paper`` = pelvis (3) + 6D global orientation + axis-angle
     pose (63); ``rot6d`` = pelvis (3) + 6D for all 22 joints."""
     max_frames: int = 120
