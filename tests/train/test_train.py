@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import socket
 import subprocess
 import sys
 
@@ -85,9 +86,12 @@ def test_a_killed_run_resumes_to_the_same_weights(tiny_dataset, tmp_path):
 def test_two_ddp_processes_keep_equal_replicas(tiny_dataset, tmp_path):
     torchrun = shutil.which("torchrun", path=os.path.dirname(sys.executable))
     assert torchrun is not None
+    with socket.socket() as probe:  # a free loopback port for the rendezvous
+        probe.bind(("127.0.0.1", 0))
+        port = str(probe.getsockname()[1])
     result = subprocess.run(
         [torchrun, "--nproc_per_node", "2", "--master_addr", "127.0.0.1", "--master_port",
-         "29517", "-m", "humanise", "train", "--data", str(tiny_dataset), *TINY,
+         port, "-m", "humanise", "train", "--data", str(tiny_dataset), *TINY,
          "--max-steps", "4", "--out", str(tmp_path / "ddp")],
         env={**os.environ, "HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1"},
         capture_output=True, text=True, timeout=300)

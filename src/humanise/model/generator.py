@@ -8,6 +8,7 @@ the fusion and the decoder only.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -54,12 +55,13 @@ class Generation:
 
 
 def _expand(condition: Condition, k: int) -> Condition:
-    def rep(x):
-        return None if x is None else x.expand(k, *x.shape[1:])
-
-    return Condition(*(rep(getattr(condition, f)) for f in (
-        "vector", "scene_tokens", "token_xyz", "token_instance", "attention",
-        "target_centre", "action_logits", "grounding_logits")))
+    """A batch-of-one condition repeated for k samples (views, no copies)."""
+    expanded = dataclasses.replace(condition)
+    for f in dataclasses.fields(condition):
+        value = getattr(condition, f.name)
+        if value is not None:
+            setattr(expanded, f.name, value.expand(k, *value.shape[1:]))
+    return expanded
 
 
 class Generator:

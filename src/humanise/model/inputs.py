@@ -38,7 +38,3 @@ class ModelScene:
     def to_model(self, xyz: Float[np.ndarray, "... 3"]) -> Float[np.ndarray, "... 3"]:
         return np.asarray(xyz) - self.T_scene_model[:3, 3]
 
-
-def yaw_matrix(yaw: float) -> Float[np.ndarray, "3 3"]:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

@@ -19,8 +19,9 @@ from torch import Tensor
 
 from humanise.errors import UserError
 from humanise.geometry.rotations import axis_angle_to_matrix
+from humanise.geometry.transforms import rotation_about_z
 from humanise.model.config import ModelConfig
-from humanise.model.inputs import ModelScene, yaw_matrix
+from humanise.model.inputs import ModelScene
 from humanise.model.network import SceneInput
 from humanise.model.representation import MotionRepresentation
 from humanise.model.text_encoder import TextFeatureCache
@@ -154,9 +155,14 @@ class TokenCache:
         return self._tokens[(scene, yaw_bin)]
 
 
+def bin_yaw(yaw_bin: int | np.ndarray, yaw_bins: int) -> float | np.ndarray:
+    """The yaw (radians) of a yaw bin."""
+    return 2 * np.pi * np.asarray(yaw_bin) / max(yaw_bins, 1)
+
+
 def scene_tensors(scene: ModelScene, yaw_bin: int, yaw_bins: int,
                   device: torch.device) -> tuple[Tensor, Tensor]:
-    rotation = yaw_matrix(2 * np.pi * yaw_bin / max(yaw_bins, 1))
+    rotation = rotation_about_z(bin_yaw(yaw_bin, yaw_bins))
     xyz = torch.as_tensor((scene.xyz @ rotation.T).astype(np.float32), device=device)
     return xyz, torch.as_tensor(scene.features, device=device)
 
@@ -175,8 +181,8 @@ def make_batch(data: TrainingData, indices: list[int], augments: list[Augment],
         n = len(clip.pelvis)
         pelvis[i, :n], rotvec[i, :n], mask[i, :n] = clip.pelvis, clip.rotvec, True
         pelvis[i, n:], rotvec[i, n:] = clip.pelvis[-1], clip.rotvec[-1]  # padding: held
-    yaws = np.array([2 * np.pi * a.yaw_bin / max(yaw_bins, 1) for a in augments])
-    R = torch.as_tensor(np.stack([yaw_matrix(y) for y in yaws]), dtype=torch.float32)
+    R = torch.as_tensor(rotation_about_z(bin_yaw(np.array([a.yaw_bin for a in augments]),
+                                                 yaw_bins)), dtype=torch.float32)
     shift = torch.zeros(batch, 3)
     shift[:, :2] = torch.as_tensor([a.shift for a in augments], dtype=torch.float32)
 

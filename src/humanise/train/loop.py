@@ -27,7 +27,13 @@ from humanise.model.losses import cvae_loss
 from humanise.model.network import HumaniseCVAE
 from humanise.model.text_encoder import TextEncoder, TextFeatureCache
 from humanise.train import checkpoint, distributed
-from humanise.train.batches import TokenCache, TrainingData, draw_augments, make_batch
+from humanise.train.batches import (
+    Augment,
+    TokenCache,
+    TrainingData,
+    draw_augments,
+    make_batch,
+)
 from humanise.train.config import TrainConfig
 from humanise.train.markers import markers_function
 
@@ -254,8 +260,6 @@ def validation_loss(model: HumaniseCVAE, data: TrainingData, tokens: TokenCache 
     """Mean loss terms over the split (posterior mean, no augmentation, eval mode)."""
     was_training = model.training
     model.eval()
-    from humanise.train.batches import Augment
-
     sums: dict[str, float] = {}
     count = 0
     size = config.optim.batch_size
