@@ -5,19 +5,21 @@ VENV := .venv
 BIN := $(VENV)/bin
 export HF_HUB_OFFLINE := 1
 
-.PHONY: install install-test install-browser demo test lint bench clean
+.PHONY: install install-test install-browser demo test lint bench check-fresh clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 
-# torch==2.13.0 is pinned: these machines hold its CPU build locally
-$(VENV)/.installed: pyproject.toml | $(BIN)/python
-	$(BIN)/pip install -q -e .
+# torch==2.13.0 is pinned: these machines hold its CPU build locally. constraints.txt pins
+# every other package (the lint and type-check tools included) to the versions CI was
+# checked with, so a new machine does not pick up a newer ruff or mypy with new rules.
+$(VENV)/.installed: pyproject.toml constraints.txt | $(BIN)/python
+	$(BIN)/pip install -q -c constraints.txt -e .
 	touch $@
 
 $(VENV)/.installed-test: $(VENV)/.installed
-	$(BIN)/pip install -q -e '.[dev]'
+	$(BIN)/pip install -q -c constraints.txt -e '.[dev]'
 	touch $@
 
 # Headless Chromium for the viewer's browser test: Debian's package, installed as root or
@@ -59,5 +61,13 @@ bench: install
 	$(BIN)/python benchmarks/training.py
 	$(BIN)/python benchmarks/eval_metrics.py
 
+# What CI sees: a new virtual environment installed without pip's cache, lint and type
+# checks without their caches, then the whole suite (about 20 minutes on 2 cores).
+FRESH := .venv-fresh
+check-fresh:
+	rm -rf $(FRESH) /tmp/humanise-fresh-mypy
+	PIP_NO_CACHE_DIR=1 RUFF_NO_CACHE=true MYPY_CACHE_DIR=/tmp/humanise-fresh-mypy \
+	  $(MAKE) test VENV=$(FRESH) PYTEST_ADDOPTS="-p no:cacheprovider"
+
 clean:
-	rm -rf $(VENV) .pytest_cache .ruff_cache .mypy_cache
+	rm -rf $(VENV) .venv-fresh .pytest_cache .ruff_cache .mypy_cache

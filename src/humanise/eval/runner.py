@@ -144,7 +144,7 @@ def _case_figures(case: EvalCase, motions: list[Motion], bodies: Bodies,
         figures["apd_m"] = average_pairwise_distance(markers[:options.apd_samples])
     quality = []
     checked = judged[:options.plausibility_samples]
-    posed = bodies.clip_meshes(checked) if checked else np.zeros((0,))
+    posed = list(bodies.clip_meshes(checked)) if checked else []
     for motion, vertices in zip(checked, posed, strict=True):
         record = {"target_object_id": case.target.id, "motion": motion,
                   "anchor_frame": anchor, "T_scene_motion": _floor(case.floor_z)}
