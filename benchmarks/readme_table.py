@@ -136,6 +136,8 @@ def eval_command(report: dict[str, Any], ref: str | None) -> str:
     for name, default in defaults.items():
         if options.get(name, default) != default:
             parts += [f"--{name.replace('_', '-')}", str(options[name])]
+    if options.get("refine", True) is False:  # reports before refinement existed lack it
+        parts.append("--no-refine")
     return " ".join(parts + ["--out", ref or "FILE"])
 
 

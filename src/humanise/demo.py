@@ -5,15 +5,17 @@ Quick demo (the default; about 70 s on 2 loaded CPU cores after install), from t
 checkpoint shipped with humanise (``humanise.model.shipped``):
 
 1. load the shipped model;
-2. in a procedural bedroom (``procedural:14``: bed, chair, desk, bookshelf) and in the real
+2. in a procedural bedroom (``procedural:1007``: bed, chair, desk, bookshelf; the shipped
+   model trained on rooms 0-599 and never saw it) and in the real
    living room of ``../shared/realdata`` when it is there (skipped, saying so, when not),
    a few sentences matched to the objects of each room, ``k`` samples each: per sentence
    ``DIR/generate/ROOM/SLUG.npz`` (the K-sample file of ``humanise generate``),
    ``SLUG.mp4`` (sample 0 in the room's colours; H.264, a thirtieth of a GIF's size) and
    ``SLUG.png`` (a strip of sample 0's poses over the scene coloured by the model's [CLS]
    attention, as ``humanise render --strip N --attention FILE`` draws it);
-3. a small test set synthesised into ``DIR/eval/data`` (4 procedural rooms, the split's
-   test room a bedroom, so every action has test cases);
+3. a small test set synthesised into ``DIR/eval/data`` (4 procedural rooms the shipped
+   model never saw, ``procedural:1000-1003``; the split's test room a bedroom, so every
+   action has test cases);
 4. the shipped model evaluated on its test split: ``DIR/eval/metrics.json`` and
    ``metrics.md`` (``humanise eval``'s files); the Table 2 rows are printed.
 
@@ -67,7 +69,9 @@ LIVING_ROOM_ENV = "HUMANISE_LIVING_ROOM"
 """Path of the real living room's ``living_room.glb``, when it is not in
 ``../shared/realdata/living_room/`` beside the checkout or the current folder."""
 LIVING_ROOM = Path("shared") / "realdata" / "living_room" / "living_room.glb"
-PROCEDURAL_ROOM = "procedural:14"  # a bedroom with a bed, a chair, a desk and a bookshelf
+# a bedroom with a bed, a chair, a desk and a bookshelf that the shipped model never saw (it
+# trained on rooms 0-599)
+PROCEDURAL_ROOM = "procedural:1007"
 FORMAT, VERSION = "humanise.demo", 1
 
 # (action, sentence, object labels in order of preference)
@@ -94,7 +98,7 @@ class Scale:
     strip_size: tuple[int, int] = (480, 360)
     strip_poses: int = 6
     # the quick demo's test set and its evaluation
-    eval_scenes: str = "procedural:4"
+    eval_scenes: str = "procedural:1000-1003"  # rooms the shipped model never saw
     eval_motions: str = "procedural:2"
     eval_seed: int = 1  # its split puts the bedroom (every action) in the test split
     eval_points_per_m2: float = 1000.0

@@ -138,7 +138,7 @@ class BlockingGenerator:
         self.release = threading.Event()
         self.calls = 0
 
-    def generate(self, scene, text, k=1, frames=60, seed=0) -> Generation:
+    def generate(self, scene, text, k=1, frames=60, seed=0, refine=True) -> Generation:
         self.calls += 1
         assert self.release.wait(60)
         return Generation(text=text, motions=[walking_motion(self.model, frames)] * k,

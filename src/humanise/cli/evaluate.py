@@ -68,6 +68,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                              "(default 1: this process); the figures do not depend on it")
     parser.add_argument("--out", type=output_file(".json"), required=True,
                         metavar="OUT.json")
+    parser.add_argument("--no-refine", action="store_true",
+                        help="judge the decoded motions without the refinement that "
+                             "generation applies by default")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
     parser.set_defaults(handler=run_eval)
 
@@ -83,6 +86,7 @@ def run_eval(args: argparse.Namespace) -> int:
     options = EvalOptions(samples=args.samples, apd_samples=args.apd_samples,
                           plausibility_samples=min(args.plausibility_samples, args.samples),
                           baseline=args.baseline, seed=args.seed,
+                          refine=not args.no_refine,
                           progress=not args.no_progress)
     report = evaluate([Path(p) for p in args.checkpoint], options, args.out, data=args.data,
                       split=args.split, cases_file=args.cases, scene=args.scene,

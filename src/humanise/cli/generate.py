@@ -14,9 +14,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "generate", help="generate motions for a sentence in a scene",
         description="Sample k motions from a trained run for one sentence in one scene, in "
                     "one batch. OUT.npz is a K-sample motion file (humanise render / view "
-                    "show it) with the predicted target centre, the predicted action and "
-                    "the [CLS]-to-scene attention per scene point beside the motions. The "
-                    "same seed gives the same output.",
+                    "show it) with the predicted target centre, the predicted action, "
+                    "the [CLS]-to-scene attention per scene point and, for an object-"
+                    "grounded model, the chosen object and the probabilities over objects "
+                    "beside the motions. A sentence that names no object of the scene is "
+                    "refused unless --anyway. The same seed gives the same output.",
         epilog='example: humanise generate --checkpoint runs/cpu --scene procedural:3 '
                '--text "sit on the armchair near the desk" -k 10 --out sit.npz (without '
                '--checkpoint: the shipped model)')
@@ -32,6 +34,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--frames", type=int_range(MIN_FRAMES, MAX_FRAMES), default=60,
                         metavar="T", help="frames per motion at 30 fps (default 60)")
     parser.add_argument("--seed", type=int_range(0), default=0, help="seed (default 0)")
+    parser.add_argument("--no-refine", action="store_true",
+                        help="keep the decoded motions as they are: no refinement of contact "
+                             "with the target and penetration of everything else")
+    parser.add_argument("--anyway", action="store_true",
+                        help="generate even when the sentence names no object of the scene "
+                             "(refused otherwise, listing the scene's objects)")
     parser.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
     parser.add_argument("--out", type=output_file(".npz"), required=True, metavar="OUT.npz")
     parser.set_defaults(handler=run_generate)
@@ -49,10 +57,15 @@ def run_generate(args: argparse.Namespace) -> int:
     generator = Generator.from_checkpoint(checkpoint, device=args.device)
     scene = load_scene_spec(args.scene)
     result = generator.generate(scene, args.text, k=args.k, frames=args.frames,
-                                seed=args.seed)
+                                seed=args.seed, anyway=args.anyway,
+                                refine=not args.no_refine)
     result.save(args.out)
+    chosen = result.target_object
     print(json.dumps({"out": str(args.out), "checkpoint": str(checkpoint), "k": args.k,
-                      "frames": args.frames,
+                      "frames": args.frames, "refined": not args.no_refine,
                       "action": result.action,
-                      "target_centre": [round(float(v), 3) for v in result.target_centre]}))
+                      "target_centre": [round(float(v), 3) for v in result.target_centre],
+                      "target_object": None if chosen is None else
+                      {"id": chosen.id, "label": chosen.label,
+                       "probability": round(chosen.probability, 3)}}))
     return 0

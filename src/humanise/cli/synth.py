@@ -25,8 +25,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                "--out data/demo")
     parser.add_argument("--scenes", required=True,
                         help="folder of scenes (.npz, .glb/.gltf, .ply, ScanNet folders) or "
-                             "procedural:N (N rooms cycling through bedroom, living room, "
-                             "office, dining room, bathroom)")
+                             "procedural:N (N rooms, seeds 0 to N-1, cycling through bedroom, "
+                             "living room, office, dining room, bathroom) or procedural:A-B "
+                             "(seeds A to B: rooms a model trained on procedural:N never saw)")
     parser.add_argument("--motions", required=True,
                         help="folder of motions (.npz, .bvh; labelled with an action) or "
                              "procedural:N: clips fitted to each scene's targets, N per "

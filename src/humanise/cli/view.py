@@ -43,6 +43,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                              "Generate panel (default: the checkpoint shipped with humanise)")
     parser.add_argument("--device", choices=("cpu", "cuda"), default="cpu",
                         help="where the model of --checkpoint runs (default cpu)")
+    parser.add_argument("--no-refine", action="store_true",
+                        help="show the Generate panel's motions as decoded, without the "
+                             "contact and penetration refinement")
     parser.set_defaults(handler=run_view)
 
 
@@ -88,7 +91,8 @@ def build_app(args: argparse.Namespace, server=None):
             log.info("no Generate panel: %s", err)
     server = server or make_server(args.host, args.port)
     panels = default_panels(browser, extra_motions=motions, start=args.sample,
-                            generator=generator)
+                            generator=generator,
+                            refine=not getattr(args, "no_refine", False))
     app = ViewerApp(server, panels, lod=args.mesh)
     if browser is None:
         app.set_scene(scene)

@@ -52,6 +52,16 @@ class EvalCase:
     """The ground-truth clip in the scene frame (split cases only)."""
     floor_z: float = 0.0
     """The height of the floor the clip stands on (the placement's)."""
+    relation: str | None = None
+    """The sentence's spatial relation (``closest``, ``between``, ...; None: the target is
+    named by its label alone, or unknown)."""
+
+    @property
+    def relation_family(self) -> str:
+        """The relation's family (``humanise.synth.relations.FAMILIES``), or ``none``."""
+        from humanise.synth.relations import FAMILIES
+
+        return FAMILIES.get(self.relation or "", "none")
 
     @property
     def anchor_frame(self) -> int:
@@ -99,7 +109,7 @@ def split_cases(root: Path, split: str, actions: tuple[str, ...], max_frames: in
             case_id=record["sample_id"], scene=scene, text=record["text"],
             action=record["action"], target=scene.object(record["target_object_id"]),
             frames=truth.num_frames, truth=truth,
-            floor_z=float(record["T_scene_motion"][2, 3])))
+            floor_z=float(record["T_scene_motion"][2, 3]), relation=record.get("relation")))
     return cases
 
 

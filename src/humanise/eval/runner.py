@@ -43,6 +43,12 @@ BASELINES = ("none", "gt-action", "gt-action-target")
 PLAUSIBILITY = ("collision_distance_m", "nontarget_penetration_rate", "nontarget_depth_m",
                 "foot_skating_m", "floor_contact", "target_contact")
 CONTACT_M = 0.02  # a body this close to its target at the anchor frame touches it
+# foot skating after GMD (Karunratanakul et al. 2023), with the thresholds of our issue: a
+# foot joint below SKATE_HEIGHT above the floor moving faster than SKATE_SPEED (at 30 fps:
+# 1.67 cm a frame) skates in that frame
+SKATE_HEIGHT = 0.05
+SKATE_SPEED = 0.5
+MOTION_FPS = 30.0
 FRAME_STEP = 3  # the collision measures look at every FRAME_STEP-th frame (10 Hz)
 
 
@@ -55,6 +61,8 @@ class EvalOptions:
     (about 0.1 s a motion), and a mean over samples needs fewer to settle."""
     baseline: str = "none"
     seed: int = 0
+    refine: bool = True
+    """Refine each sample after decoding (``humanise.model.refine``), as generation does."""
     progress: bool = True
 
 
@@ -131,6 +139,7 @@ def _case_figures(case: EvalCase, motions: list[Motion], bodies: Bodies,
     assert bodies.around is not None
     goal_m = goal.distances(meshes, bodies.faces)
     figures: dict[str, float] = {
+        "foot_skating_ratio": foot_skating_ratio(joints[:len(judged)], case.floor_z),
         "goal_distance_m": float(np.mean(goal_m)),
         "goal_distance_nearest_vertex_m": float(np.mean(goal.nearest_vertex_distances(meshes))),
         "success": float(np.mean([
@@ -215,12 +224,16 @@ def model_figures(generator: Any, cases: list[EvalCase], options: EvalOptions,
             given["target_centre"] = case.target.center  # a grounded run's region, too
         betas = case.truth.betas if case.truth is not None else None
         generation = generator.generate(case.scene, case.text, k=k, frames=case.frames,
-                                        seed=case.seed(options.seed), betas=betas, **given)
+                                        seed=case.seed(options.seed), betas=betas,
+                                        refine=options.refine, anyway=True, **given)
         figures, feats = _case_figures(case, generation.motions, bodies,
                                        SuccessTest(case, bodies.feet, tree),
                                        GoalTarget(_target_points(case)), options, recognizer,
                                        tree)
         figures["action_head_correct"] = float(generation.action == case.action)
+        chosen = getattr(generation, "target_object", None)
+        if chosen is not None:
+            figures["grounding_correct"] = float(chosen.id == case.target.id)
         per_case[case.case_id] = figures
         if feats is not None:
             features[case.case_id] = feats
@@ -385,9 +398,15 @@ def summarise(cases: list[EvalCase], per_case: dict[str, dict[str, float]],
         if case.case_id in per_case:
             by_action.setdefault(case.action, []).append(case.case_id)
     ordered = [c.case_id for c in cases if c.case_id in per_case]
+    by_family: dict[str, list[str]] = {}
+    for case in cases:
+        if case.case_id in per_case:
+            by_family.setdefault(case.relation_family, []).append(case.case_id)
     out: dict[str, Any] = {"overall": _means([per_case[i] for i in ordered]),
                            "per_action": {a: _means([per_case[i] for i in ids])
-                                          for a, ids in sorted(by_action.items())}}
+                                          for a, ids in sorted(by_action.items())},
+                           "per_relation_family": {f: _means([per_case[i] for i in ids])
+                                                   for f, ids in sorted(by_family.items())}}
     if features:
         pooled = np.concatenate([features[i] for i in ordered if i in features])
         out["overall"]["diversity"] = feature_stats.diversity(pooled)
@@ -397,6 +416,20 @@ def summarise(cases: list[EvalCase], per_case: dict[str, dict[str, float]],
     out["per_case"] = {i: per_case[i] for i in ordered}
     out["_features"] = {i: features[i] for i in ordered if i in features}
     return out
+
+
+def foot_skating_ratio(joints: np.ndarray, floor_z: float) -> float:
+    """The share of frame steps in which a foot joint (``left_foot``, ``right_foot``) is
+    below ``SKATE_HEIGHT`` above the floor and moves faster than ``SKATE_SPEED``
+    horizontally (``joints [K,T,22,3]`` at ``MOTION_FPS``), averaged over the K clips."""
+    from humanise.body.skeleton import joint_index
+
+    if joints.shape[1] < 2:
+        return 0.0
+    feet = joints[:, :, [joint_index("left_foot"), joint_index("right_foot")]]
+    low = feet[:, 1:, :, 2] - floor_z < SKATE_HEIGHT
+    speed = np.linalg.norm(np.diff(feet[..., :2], axis=1), axis=-1) * MOTION_FPS
+    return float(((low & (speed > SKATE_SPEED)).any(-1)).mean())
 
 
 def _means(rows: list[dict[str, float]]) -> dict[str, float]:

@@ -19,6 +19,14 @@ COLUMNS: tuple[tuple[str, str, float, int], ...] = (
     ("fid", "FID ↓", 1.0, 2),
     ("success", "success % ↑", 100.0, 1),
     ("nontarget_penetration_rate", "non-target pen. % ↓", 100.0, 1),
+    ("grounding_correct", "grounding % ↑", 100.0, 1),
+    ("target_contact", "contact % ↑", 100.0, 1),
+    ("foot_skating_ratio", "skating % ↓", 100.0, 1),
+)
+FAMILY_COLUMNS: tuple[tuple[str, str, float, int], ...] = (
+    ("grounding_correct", "grounding %", 100.0, 1),
+    ("goal_distance_m", "goal dist. m", 1.0, 3),
+    ("success", "success %", 100.0, 1),
 )
 ACTION_COLUMNS: tuple[tuple[str, str, float, int], ...] = (
     ("goal_distance_m", "goal dist. m", 1.0, 3),
@@ -30,6 +38,7 @@ ACTION_COLUMNS: tuple[tuple[str, str, float, int], ...] = (
     ("nontarget_penetration_rate", "non-target pen. %", 100.0, 1),
     ("collision_distance_m", "collision dist. m", 1.0, 4),
     ("foot_skating_m", "foot skating m", 1.0, 3),
+    ("foot_skating_ratio", "skating %", 100.0, 1),
 )
 
 
@@ -61,13 +70,25 @@ def markdown(report: dict[str, Any]) -> str:
              f"(APD over {report['options']['apd_samples']}); baseline "
              f"{report['options']['baseline']}. Reconstruction: L1 x 100 of pelvis "
              "translation (m), global orientation (6D), body pose (axis-angle); MPJPE over "
-             "22 joints, MPVPE over the proxy mesh. Definitions: docs/metrics.md.", ""]
+             "22 joints, MPVPE over the proxy mesh. Skating: share of frames with a foot "
+             "below 5 cm moving faster than 0.5 m/s (30 fps). Refinement "
+             f"{'on' if report['options'].get('refine') else 'off'}. "
+             "Definitions: docs/metrics.md.", ""]
     lines += _header("model", COLUMNS)
     for result in report["models"]:
         lines.append(_row(_label(result), {**result["overall"], "fid": result.get("fid")},
                           COLUMNS))
     if report.get("data"):
         lines.append(_row("test data", report["data"]["overall"], COLUMNS))
+    families = sorted({f for r in report["models"] for f in r.get("per_relation_family", {})})
+    if families:
+        lines += ["", "## per relation family", ""]
+        lines += _header("model / family", FAMILY_COLUMNS)
+        for result in report["models"]:
+            for family in families:
+                lines.append(_row(f"{_label(result)}: {family}",
+                                  result["per_relation_family"].get(family, {}),
+                                  FAMILY_COLUMNS))
     for action in report.get("actions", []):
         lines += ["", f"## {action.replace('_', ' ')}", ""]
         lines += _header("model", ACTION_COLUMNS)

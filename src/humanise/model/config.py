@@ -104,6 +104,20 @@ class ModelConfig:
     one at inference."""
     local_points: int = 256
     """Scene points around the target centre that the grounded variant encodes."""
+    grounding: Literal["tokens", "objects"] = "tokens"
+    """What the grounded variant scores as the target: the scene encoder's tokens, or the
+    scene's object instances (``humanise.model.object_grounder``; scenes without
+    instances fall back to the tokens)."""
+    object_points: int = 64
+    """Points of each object's own that its object token encodes (object grounding)."""
+    object_layers: int = 3
+    """Layers of word cross-attention and geometric object self-attention."""
+    label_dropout: float = 0.1
+    """Share of object labels hidden in training, so unlabelled objects ground by shape
+    and relations."""
+    object_dropout: float = 0.1
+    """Share of training clips decoded from the token-grounded region instead of the
+    object: the fallback for scenes without instances."""
     actions: tuple[str, ...] = ACTIONS
     """Actions the model knows; one action makes the model action-specific."""
     num_betas: int = 6
@@ -125,6 +139,9 @@ class ModelConfig:
                 or not set(given) <= set(GIVEN_INPUTS) or len(set(given)) != len(given)):
             raise ValueError(f"model.given = {given!r}: expected a list of distinct inputs "
                              f"out of {list(GIVEN_INPUTS)}, e.g. [\"action\"]")
+        if self.grounding not in ("tokens", "objects"):
+            raise ValueError(f"model.grounding = {self.grounding!r}: expected \"tokens\" or "
+                             "\"objects\"")
 
 
 def as_dict(config: Any) -> dict[str, Any]:
@@ -179,3 +196,5 @@ class LossConfig:
     """Cross-entropy of the action head."""
     grounding: float = 1.0
     """Cross-entropy of the grounding head over the scene tokens (grounded variant)."""
+    object_grounding: float = 1.0
+    """Cross-entropy of the object grounder over the scene's objects (object grounding)."""

@@ -25,7 +25,9 @@ from jaxtyping import Float
 
 from humanise.errors import UserError
 from humanise.model.inputs import ModelScene
+from humanise.model.mentions import nothing_named
 from humanise.model.network import Condition, HumaniseCVAE, SceneInput
+from humanise.model.objects import ObjectTable, object_batch
 from humanise.model.text_encoder import TextEncoder
 from humanise.motion.types import Motion
 from humanise.scene.types import Scene
@@ -51,17 +53,54 @@ class Generation:
     """[CLS]-to-scene attention of each scene point (of its nearest token), sums to 1 over
     tokens; None for the concatenation ablation."""
     meta: dict[str, Any] = field(default_factory=dict)
+    target_object: ChosenObject | None = None
+    """The object the motions were generated for (object-grounded models)."""
+    object_probabilities: dict[int, float] = field(default_factory=dict)
+    """Object id -> the grounder's probability that the sentence names it."""
+    sample_objects: list[int] = field(default_factory=list)
+    """The object each sample was decoded for (samples split between near-tied objects)."""
 
     def save(self, path: str | Path) -> Path:
         from humanise.motion.io import save_motions
 
+        grounding = {"target_object": (None if self.target_object is None
+                                       else dataclasses.asdict(self.target_object)),
+                     "object_probabilities": {str(k): v for k, v in
+                                              self.object_probabilities.items()},
+                     "sample_objects": self.sample_objects}
         extra = {"text": np.array(self.text),
+                 "grounding_json": np.array(json.dumps(grounding, sort_keys=True)),
                  "target_centre": self.target_centre.astype(np.float32),
                  "predicted_action": np.array(self.action),
                  "generation_json": np.array(json.dumps(self.meta, sort_keys=True))}
         if self.attention is not None:
             extra["attention"] = self.attention.astype(np.float32)
         return save_motions(self.motions, path, extra)
+
+
+@dataclass(frozen=True)
+class ChosenObject:
+    id: int
+    label: str
+    probability: float
+
+
+TIE_RATIO = 0.5
+"""Objects scored at least this share of the best one's probability split the samples."""
+
+
+def split_samples(probabilities: np.ndarray, k: int) -> np.ndarray:
+    """Which object row each of k samples is decoded for: the best object, and the objects
+    within ``TIE_RATIO`` of it, each in proportion to its probability (largest remainders;
+    the best first, so one sample always goes to it)."""
+    best = float(probabilities.max())
+    rows = np.flatnonzero(probabilities >= TIE_RATIO * best)
+    rows = rows[np.argsort(-probabilities[rows], kind="stable")]
+    share = probabilities[rows] / probabilities[rows].sum() * k
+    counts = np.floor(share).astype(int)
+    for r in np.argsort(-(share - counts), kind="stable")[:k - counts.sum()]:
+        counts[r] += 1
+    return np.repeat(rows, counts)
 
 
 def _expand(condition: Condition, k: int) -> Condition:
@@ -82,16 +121,23 @@ class Generator:
         self.text = text
         self.meta = meta
         self.device = device
-        self._scenes: dict[int, tuple[Scene, ModelScene, SceneInput]] = {}
+        self._scenes: dict[int, tuple[Scene, ModelScene, SceneInput, ObjectTable | None]] = {}
         from humanise import body
 
         self.body = body.load("anny", device=device)
 
     @classmethod
-    def from_checkpoint(cls, run: str | Path, device: str = "cpu") -> Generator:
+    def from_checkpoint(cls, run: str | Path | None = None, device: str = "cpu"
+                        ) -> Generator:
+        """The model of a run folder (or its model.json); without one, the checkpoint
+        shipped with humanise."""
         from humanise.train.checkpoint import load
         from humanise.train.config import TrainConfig
 
+        if run is None:
+            from humanise.model import shipped
+
+            run = shipped.path()
         run = Path(run)
         stem = run / "model" if run.is_dir() else run.with_suffix("")
         tensors, meta = load(stem, kind="model")
@@ -128,7 +174,8 @@ class Generator:
 
     # ------------------------------------------------------------------ scenes
     def prepare(self, scene: Scene) -> tuple[ModelScene, SceneInput]:
-        """The scene's points and (frozen or not, the network is fixed here) tokens."""
+        """The scene's points, (frozen or not, the network is fixed here) tokens and, for
+        an object-grounded model, objects."""
         key = id(scene)
         if key not in self._scenes:
             from humanise.train.batches import scene_seed
@@ -148,21 +195,58 @@ class Generator:
                                                          device=self.device)[None],
                                 tokens=tokens.tokens, token_xyz=tokens.xyz,
                                 token_index=tokens.index)
-            self._scenes = {key: (scene, prepared, inputs)}  # keep one: the scene in use
-        _, prepared, inputs = self._scenes[key]
+            table = self._objects(scene, prepared)
+            self._scenes = {key: (scene, prepared, inputs, table)}  # keep one: the one in use
+            if table is not None:
+                inputs.objects = object_batch(
+                    [table], np.zeros(1), np.zeros((1, 2)),
+                    self._label_features(table.labels)).to(self.device)
+        _, prepared, inputs, _ = self._scenes[key]
         return prepared, inputs
+
+    def objects(self, scene: Scene) -> ObjectTable | None:
+        """The scene's groundable objects as the model sees them (None: it grounds on
+        tokens, or the scene lists no instances)."""
+        self.prepare(scene)
+        return self._scenes[id(scene)][3]
+
+    def _objects(self, scene: Scene, prepared: ModelScene) -> ObjectTable | None:
+        from humanise.train.batches import scene_seed
+
+        cfg = self.config.model
+        if not self.model.grounds_objects:
+            return None
+        table = ObjectTable.from_scene(scene, prepared.T_scene_model[:3, 3], cfg.object_points,
+                                       scene_seed(self.config.seed, scene.scene_id),
+                                       cfg.scene.use_color)
+        if len(table) == 0:
+            log.warning("scene %r lists no object instances: grounding on scene tokens "
+                        "instead of objects", scene.scene_id)
+            return None
+        return table
+
+    def _label_features(self, labels: tuple[str, ...]) -> dict[str, torch.Tensor]:
+        unique = sorted(set(labels))
+        words, mask = self.text.encode(unique)
+        pooled = (words * mask[..., None]).sum(1) / mask.sum(1, keepdim=True).clamp(min=1)
+        return dict(zip(unique, pooled.cpu(), strict=True))
 
     # ------------------------------------------------------------------ sampling
     @torch.no_grad()
     def generate(self, scene: Scene, text: str, k: int = 10, frames: int = 60, seed: int = 0,
                  betas: np.ndarray | None = None,
                  target_centre: np.ndarray | None = None,
-                 action: str | None = None) -> Generation:
+                 action: str | None = None, anyway: bool = False,
+                 refine: bool = True) -> Generation:
         """k motions of ``frames`` frames for ``text`` in ``scene``. ``target_centre``
         (scene frame) replaces the grounded variant's predicted region (the true-target
         baseline of paper Table A3) and is the given target of a model that takes one;
         ``action`` (one of the model's actions) is the given action of a model that takes
-        it (``takes``). A model that takes an input refuses to go without it."""
+        it (``takes``). A model that takes an input refuses to go without it. A sentence
+        that names no object of the scene is refused (``UserError``, one line listing the
+        scene's objects) unless ``anyway``. ``refine`` (default) corrects each sample's
+        contact with its object and its penetration of everything else after decoding
+        (``humanise.model.refine``); ``refine=False`` returns the decoder's motions."""
         if not 1 <= k <= MAX_SAMPLES:
             raise UserError(f"k = {k}: choose 1 to {MAX_SAMPLES} samples")
         if not MIN_FRAMES <= frames <= MAX_FRAMES:
@@ -189,6 +273,9 @@ class Generator:
         if target_centre is not None and not use_target:
             log.warning("target_centre is ignored: this model neither is grounded nor "
                         "takes the target centre")
+        complaint = nothing_named(text, [o.label for o in scene.objects], scene.scene_id)
+        if complaint is not None and not anyway:
+            raise UserError(complaint)
         prepared, scene_in = self.prepare(scene)
         words, word_mask = self.text.encode([text])
         shape = (self.body.default_betas(1) if betas is None else
@@ -204,37 +291,58 @@ class Generator:
                         if use_action and action is not None else None)
         condition = model.condition(scene_in, words, word_mask, shape,
                                     given_action=given_action, given_target=given_target)
-        region = None
-        if cfg.grounded:  # the given centre is the region (the true-target baseline)
-            region = (given_target if given_target is not None
-                      else model.predicted_region(condition))
-        gen = torch.Generator(device=self.device).manual_seed(seed)
-        z = torch.randn(k, cfg.latent, generator=gen, device=self.device)
         scene_k = SceneInput(xyz=scene_in.xyz.expand(k, -1, -1),
                              features=scene_in.features.expand(k, -1, -1),
-                             instance=scene_in.instance.expand(k, -1))
-        out = model.decode(z, _expand(condition, k), scene_k,
-                           None if region is None else region.expand(k, -1), frames)
+                             instance=scene_in.instance.expand(k, -1),
+                             objects=(None if scene_in.objects is None
+                                      else scene_in.objects.expand(k)))
+        region, rows, grounding = None, None, {}
+        if cfg.grounded and given_target is not None:  # the true-target baseline
+            region = given_target.expand(k, -1)
+        elif condition.object_logits is not None:
+            grounding = self._grounding(scene, condition, k)
+            rows = torch.as_tensor(grounding.pop("rows"), device=self.device)
+            region = model.object_region(scene_k, rows)
+        elif cfg.grounded:
+            region = model.predicted_region(condition).expand(k, -1)
+        gen = torch.Generator(device=self.device).manual_seed(seed)
+        z = torch.randn(k, cfg.latent, generator=gen, device=self.device)
+        out = model.decode(z, _expand(condition, k), scene_k, region, frames, rows)
         pelvis, rotations = model.representation.decode(out)
-        rotvec = model.representation.axis_angle(rotations).cpu().numpy()
-        rest_pelvis = self.body.rest_joints(shape)[0, 0].cpu().numpy()
-        trans = pelvis.cpu().numpy() - rest_pelvis + prepared.T_scene_model[:3, 3]
+        rest_pelvis = self.body.rest_joints(shape)[0, 0]
+        trans_t = pelvis - rest_pelvis + torch.as_tensor(prepared.T_scene_model[:3, 3],
+                                                         dtype=pelvis.dtype, device=pelvis.device)
 
         probs = ({a: 1.0 for a in cfg.actions} if condition.action_logits is None else
                  dict(zip(cfg.actions, condition.action_logits.softmax(-1)[0].tolist(),
                           strict=True)))
         predicted = max(probs, key=probs.__getitem__)
+        refined: dict[str, Any] = {}
+        if refine:
+            acting = action if use_action and action is not None else predicted
+            guess = (region if region is not None else condition.target_centre)
+            trans_t, rotations, refined = self._refine(
+                scene, acting, grounding.get("sample_objects"),
+                None if guess is None else guess[0].cpu().numpy(), prepared, trans_t,
+                rotations, shape)
+        rotvec = model.representation.axis_angle(rotations).cpu().numpy()
+        trans = trans_t.cpu().numpy()
         if given_target is not None:
             centre = given_target[0].cpu().numpy()
         elif region is not None:
             centre = region[0].cpu().numpy()
+            if grounding:  # the chosen object's box centre
+                table = self._scenes[id(scene)][3]
+                assert table is not None
+                centre = table.centre[table.index(grounding["target_object"].id)]
         elif condition.target_centre is not None:
             centre = condition.target_centre[0].cpu().numpy()
         else:
             centre = np.full(3, np.nan)
         meta = {"seed": seed, "k": k, "frames": frames, "checkpoint_step":
                 self.meta.get("state", {}).get("best_step"), "grounded": cfg.grounded,
-                "given_target": use_target, "given_action": action if use_action else None}
+                "given_target": use_target, "given_action": action if use_action else None,
+                "refined": refined or False}
         motions = [Motion(fps=30.0, trans=trans[i], global_orient=rotvec[i, :, 0],
                           body_pose=rotvec[i, :, 1:], betas=shape[0].cpu().numpy(),
                           body_backend="anny",
@@ -245,7 +353,51 @@ class Generator:
                           target_centre=centre + prepared.T_scene_model[:3, 3],
                           action=predicted, action_probabilities=probs,
                           attention=self._point_attention(scene, prepared, condition),
-                          meta=meta)
+                          meta=meta, **grounding)
+
+    def _refine(self, scene: Scene, action: str, sample_objects: list[int] | None,
+                guess: np.ndarray | None, prepared: ModelScene, trans: torch.Tensor,
+                rotations: torch.Tensor, betas: torch.Tensor
+                ) -> tuple[torch.Tensor, torch.Tensor, dict[str, Any]]:
+        """Each sample refined against its object (``humanise.model.refine``): the one it
+        was decoded for, else the object nearest the region or the predicted centre."""
+        from humanise.model.refine import Obstacles, RefineTarget
+
+        if sample_objects is None:
+            nearest = None if guess is None else _nearest_object(scene, prepared, guess)
+            if nearest is None:
+                return trans, rotations, {}
+            sample_objects = [nearest] * len(trans)
+        if getattr(self, "_obstacles", (None, None))[0] != id(scene):
+            self._obstacles = (id(scene), Obstacles.of(scene))
+        obstacles = self._obstacles[1]
+        targets = {o: RefineTarget.prepare(scene, scene.object(o), action, obstacles)
+                   for o in sorted(set(sample_objects))}
+        with torch.enable_grad():
+            trans, rotations, terms = self._refiner().refine(
+                [targets[o] for o in sample_objects], trans.detach(), rotations.detach(),
+                betas.float())
+        return trans, rotations, {k: round(v, 5) for k, v in terms.items()}
+
+    def _refiner(self):
+        if getattr(self, "_refiner_instance", None) is None:
+            from humanise.model.refine import Refiner
+
+            self._refiner_instance = Refiner(self.body)
+        return self._refiner_instance
+
+    def _grounding(self, scene: Scene, condition: Condition, k: int) -> dict[str, Any]:
+        """The chosen object, the probabilities over objects and each sample's row."""
+        table = self._scenes[id(scene)][3]
+        assert table is not None and condition.object_logits is not None
+        probs = condition.object_logits.softmax(-1)[0, :len(table)].cpu().numpy()
+        best = int(probs.argmax())
+        rows = split_samples(probs, k)
+        return {"target_object": ChosenObject(int(table.ids[best]), table.labels[best],
+                                              float(probs[best])),
+                "object_probabilities": {int(i): float(p) for i, p in
+                                         zip(table.ids, probs, strict=True)},
+                "sample_objects": [int(table.ids[r]) for r in rows], "rows": rows}
 
     @staticmethod
     def _point_attention(scene: Scene, prepared: ModelScene, condition: Condition
@@ -257,3 +409,14 @@ class Generator:
         tokens = condition.token_xyz[0].cpu().numpy()
         _, nearest = cKDTree(tokens).query(prepared.to_model(scene.points))
         return condition.attention[0].cpu().numpy()[nearest]
+
+
+def _nearest_object(scene: Scene, prepared: ModelScene, centre_model: np.ndarray) -> int | None:
+    """The groundable object whose box centre is nearest ``centre_model`` (model frame)."""
+    from humanise.model.objects import STRUCTURE
+
+    objects = [o for o in scene.objects if o.nyu40 not in STRUCTURE]
+    if not objects:
+        return None
+    centre = centre_model + prepared.T_scene_model[:3, 3]
+    return min(objects, key=lambda o: float(np.linalg.norm(o.center[:2] - centre[:2]))).id

@@ -62,5 +62,10 @@ def cvae_loss(model: HumaniseCVAE, out: Output, *, motion: Float[Tensor, "B T D"
     if cond.grounding_logits is not None:
         labels = model.target_tokens(cond, target_id, target_centre)
         terms["grounding"] = -(labels * cond.grounding_logits.log_softmax(-1)).sum(-1).mean()
+    if cond.object_logits is not None and out.target_object is not None:
+        found = out.target_object >= 0
+        if bool(found.any()):
+            terms["object_grounding"] = F.cross_entropy(cond.object_logits[found],
+                                                        out.target_object[found])
     total = sum(getattr(weights, name) * value for name, value in terms.items())
     return {"loss": total, **terms}  # type: ignore[dict-item]

@@ -13,12 +13,19 @@ the target region's centre and the geometry of the scene points around it, and b
 motion encoder and the decoder see the pelvis's x, y relative to that centre. The true
 target's region trains it; the predicted one (``predicted_region``) is used when sampling.
 
+With ``grounding="objects"`` the target is one of the scene's object instances, scored by
+``ObjectGrounder``; the decoder is given the chosen object's token, its box and surface
+height, and the scene points around its box, and the region's centre is the object's
+(x, y of its box, z of its surface). Scenes without instances fall back to the tokens
+(``object_dropout`` of the training clips are decoded that way so the decoder knows it).
+
 ``ModelConfig.given`` (paper Table A3's baselines) feeds the condition FC the true action
 (one-hot) and/or the true target centre (through a small MLP) as well.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import torch
@@ -28,6 +35,8 @@ from torch import Tensor, nn
 from humanise.model.config import ModelConfig
 from humanise.model.fusion import FUSIONS, mlp
 from humanise.model.motion_vae import MotionDecoder, MotionEncoder
+from humanise.model.object_grounder import ObjectGrounder
+from humanise.model.objects import BOX_FEATURES, ObjectBatch
 from humanise.model.representation import MotionRepresentation
 from humanise.model.scene_encoder import build_scene_encoder
 from humanise.model.scene_points import feature_count
@@ -47,6 +56,8 @@ class SceneInput:
     tokens: Float[Tensor, "B S E"] | None = None
     token_xyz: Float[Tensor, "B S 3"] | None = None
     token_index: Int[Tensor, "B S"] | None = None
+    objects: ObjectBatch | None = None
+    """The scene's object instances (object grounding); None: ground on tokens."""
 
 
 @dataclass
@@ -59,6 +70,8 @@ class Condition:
     target_centre: Float[Tensor, "B 3"] | None
     action_logits: Float[Tensor, "B A"] | None
     grounding_logits: Float[Tensor, "B S"] | None
+    object_tokens: Float[Tensor, "B O W"] | None = None
+    object_logits: Float[Tensor, "B O"] | None = None
 
 
 @dataclass
@@ -68,6 +81,9 @@ class Output:
     log_var: Float[Tensor, "B Z"]
     condition: Condition
     region_centre: Float[Tensor, "B 3"] | None
+    target_object: Int[Tensor, " B"] | None = None
+    """The true target's row in the scene's objects (-1: not there, or decoded from the
+    token region); None without object grounding."""
 
 
 class HumaniseCVAE(nn.Module):
@@ -98,8 +114,20 @@ class HumaniseCVAE(nn.Module):
         if config.grounded:
             self.centre_proj = mlp(3, width, width)
             self.local_geometry = mlp(3 + feature_count(config.scene.use_color), width, width)
+        self.object_grounder = None
+        if self.grounds_objects:
+            self.object_grounder = ObjectGrounder(
+                width, config.heads, config.object_layers, text_width,
+                3 + feature_count(config.scene.use_color))
+            self.object_proj = nn.Linear(width, width)
+            self.box_proj = mlp(BOX_FEATURES + 2, width, width)
+            self.no_object = nn.Parameter(torch.zeros(2, width))
         self.decoder = MotionDecoder(motion_dim, width, config.heads, config.decoder_layers,
                                      config.decoder_ff, config.dropout)
+
+    @property
+    def grounds_objects(self) -> bool:
+        return self.config.grounded and self.config.grounding == "objects"
 
     # ------------------------------------------------------------------ condition
     def encode_scene(self, scene: SceneInput) -> tuple[Tensor, Tensor, Tensor]:
@@ -161,12 +189,22 @@ class HumaniseCVAE(nn.Module):
             language = fused.language[:, None].expand_as(fused.scene_tokens)
             grounding = self.grounding_head(
                 torch.cat([fused.scene_tokens, language], -1))[..., 0]
+        object_tokens = object_logits = None
+        if self.object_grounder is not None and has_objects(scene):
+            assert scene.objects is not None
+            objects = scene.objects
+            if self.training and self.config.label_dropout > 0:
+                kept = torch.rand(objects.labelled.shape, device=objects.labelled.device)
+                objects = dataclasses.replace(
+                    objects, labelled=objects.labelled & (kept >= self.config.label_dropout))
+            object_tokens, object_logits = self.object_grounder(objects, words, word_mask)
         return Condition(
             vector=vector, scene_tokens=fused.scene_tokens, token_xyz=token_xyz,
             token_instance=token_instance, attention=fused.attention,
             target_centre=None if self.target_head is None else self.target_head(vector),
             action_logits=None if self.action_head is None else self.action_head(vector),
-            grounding_logits=grounding)
+            grounding_logits=grounding, object_tokens=object_tokens,
+            object_logits=object_logits)
 
     # ------------------------------------------------------------------ grounding
     @staticmethod
@@ -199,19 +237,75 @@ class HumaniseCVAE(nn.Module):
         weights = scores * near
         return (weights[..., None] * condition.token_xyz).sum(1) / weights.sum(1, keepdim=True)
 
+    @staticmethod
+    def true_object(scene: SceneInput, target_id: Int[Tensor, " B"]) -> Int[Tensor, " B"]:
+        """The row of each clip's target among its scene's objects (-1: not there)."""
+        assert scene.objects is not None
+        hit = (scene.objects.ids == target_id[:, None]) & scene.objects.mask
+        return torch.where(hit.any(1), hit.float().argmax(1), -1)
+
+    @staticmethod
+    def object_region(scene: SceneInput, index: Int[Tensor, " B"]) -> Float[Tensor, "B 3"]:
+        """x, y of each chosen object's box centre and z of its surface."""
+        assert scene.objects is not None
+        rows = scene.objects.rows(index.clamp(min=0))
+        return torch.cat([rows["centre"][:, :2], rows["surface"][:, None]], -1)
+
+    def choose_target(self, condition: Condition, scene: SceneInput
+                      ) -> tuple[Float[Tensor, "B 3"], Int[Tensor, " B"] | None]:
+        """The region (and object row) sampling decodes from: the best-scored object,
+        or the predicted token region when the scene has no objects."""
+        if condition.object_logits is None:
+            return self.predicted_region(condition), None
+        index = condition.object_logits.argmax(-1)
+        return self.object_region(scene, index), index
+
     # ------------------------------------------------------------------ decoding
     def memory(self, z: Float[Tensor, "B Z"], condition: Condition, scene: SceneInput,
-               region: Float[Tensor, "B 3"] | None) -> Float[Tensor, "B M W"]:
+               region: Float[Tensor, "B 3"] | None,
+               object_index: Int[Tensor, " B"] | None = None) -> Float[Tensor, "B M W"]:
         parts = [self.latent_proj(z), self.condition_proj(condition.vector)]
         if self.config.grounded:
             assert region is not None
-            parts += [self.centre_proj(region), self._local_geometry(scene, region)]
+            parts += [self.centre_proj(region),
+                      self._local_geometry(scene, region, object_index)]
+        if self.grounds_objects:
+            parts += list(self._object_parts(condition, scene, object_index, len(z)))
         return torch.stack(parts, dim=1)
 
-    def _local_geometry(self, scene: SceneInput, centre: Float[Tensor, "B 3"]
-                        ) -> Float[Tensor, "B W"]:
+    def _object_parts(self, condition: Condition, scene: SceneInput,
+                      index: Int[Tensor, " B"] | None, batch: int) -> tuple[Tensor, Tensor]:
+        """The chosen object's token and box (size, heights, front, yaw) as two memory
+        slots; the learned no-object slots for rows decoded from a token region."""
+        none = self.no_object[None].expand(batch, -1, -1)
+        if index is None or condition.object_tokens is None or scene.objects is None:
+            return none[:, 0], none[:, 1]
+        pick = torch.arange(batch, device=index.device)
+        safe = index.clamp(min=0)
+        token = self.object_proj(condition.object_tokens[pick, safe])
+        rows = scene.objects.rows(safe)
+        c, s = rows["yaw"].cos(), rows["yaw"].sin()
+        f = rows["front"]
+        front = torch.stack([c * f[:, 0] - s * f[:, 1], s * f[:, 0] + c * f[:, 1]], -1)
+        half = rows["size"][:, 2:3] / 2
+        box = torch.cat([rows["size"], rows["centre"][:, 2:3] + half,
+                         rows["centre"][:, 2:3] - half, rows["surface"][:, None], front,
+                         (f.norm(dim=-1, keepdim=True) > 0.5).float(), c[:, None],
+                         s[:, None]], -1)
+        found = (index >= 0)[:, None]
+        return (torch.where(found, token, none[:, 0]),
+                torch.where(found, self.box_proj(box), none[:, 1]))
+
+    def _local_geometry(self, scene: SceneInput, centre: Float[Tensor, "B 3"],
+                        object_index: Int[Tensor, " B"] | None = None) -> Float[Tensor, "B W"]:
+        """PointNet of the scene points nearest the centre, or, for a chosen object, of
+        the points of other things nearest its box (its own are in its token)."""
         count = min(self.config.local_points, scene.xyz.shape[1])
-        near = (scene.xyz - centre[:, None]).norm(dim=-1).topk(count, largest=False).indices
+        distance = (scene.xyz - centre[:, None]).norm(dim=-1)
+        if object_index is not None and scene.objects is not None:
+            distance = torch.where((object_index >= 0)[:, None],
+                                   _outside_box(scene, object_index), distance)
+        near = distance.topk(count, largest=False).indices
         xyz = torch.gather(scene.xyz, 1, near[..., None].expand(-1, -1, 3)) - centre[:, None]
         feats = torch.gather(scene.features, 1,
                              near[..., None].expand(-1, -1, scene.features.shape[-1]))
@@ -232,9 +326,28 @@ class HumaniseCVAE(nn.Module):
         return motion + sign * offset
 
     def decode(self, z: Float[Tensor, "B Z"], condition: Condition, scene: SceneInput,
-               region: Float[Tensor, "B 3"] | None, frames: int) -> Float[Tensor, "B T D"]:
-        motion = self.decoder(self.memory(z, condition, scene, region), frames)
+               region: Float[Tensor, "B 3"] | None, frames: int,
+               object_index: Int[Tensor, " B"] | None = None) -> Float[Tensor, "B T D"]:
+        motion = self.decoder(self.memory(z, condition, scene, region, object_index), frames)
         return self.relative_to(motion, region, sign=1.0)
+
+    def _training_target(self, condition: Condition, scene: SceneInput,
+                         target_id: Tensor, target_centre: Tensor
+                         ) -> tuple[Tensor | None, Tensor | None, Tensor | None]:
+        """Region, decoder object row and true object row of a training batch."""
+        if not self.config.grounded:
+            return None, None, None
+        region = self.true_region(condition, target_id, target_centre)
+        if not self.grounds_objects or condition.object_logits is None:
+            return region, None, None
+        truth = self.true_object(scene, target_id)
+        decoded = truth
+        if self.training and self.config.object_dropout > 0:
+            dropped = torch.rand(truth.shape, device=truth.device) < self.config.object_dropout
+            decoded = torch.where(dropped, -1, truth)
+        on_object = (decoded >= 0)[:, None]
+        region = torch.where(on_object, self.object_region(scene, decoded), region)
+        return region, decoded, truth
 
     def forward(self, scene: SceneInput, words: Tensor, word_mask: Tensor, betas: Tensor,
                 motion: Float[Tensor, "B T D"], mask: Bool[Tensor, "B T"],
@@ -246,13 +359,13 @@ class HumaniseCVAE(nn.Module):
         a model that takes them."""
         condition = self.condition(scene, words, word_mask, betas, given_action=action,
                                    given_target=target_centre)
-        region = (self.true_region(condition, target_id, target_centre)
-                  if self.config.grounded else None)
+        region, decoded, truth = self._training_target(condition, scene, target_id,
+                                                       target_centre)
         mu, log_var = self.motion_encoder(self.relative_to(motion, region), mask,
                                           condition.vector)
         z = mu + torch.randn_like(mu) * (0.5 * log_var).exp() if sample_posterior else mu
-        out = self.decode(z, condition, scene, region, motion.shape[1])
-        return Output(out, mu, log_var, condition, region)
+        out = self.decode(z, condition, scene, region, motion.shape[1], decoded)
+        return Output(out, mu, log_var, condition, region, truth)
 
     @torch.no_grad()
     def sample(self, scene: SceneInput, words: Tensor, word_mask: Tensor, betas: Tensor,
@@ -266,9 +379,31 @@ class HumaniseCVAE(nn.Module):
         baseline), or the given target centre itself when the model takes one."""
         condition = self.condition(scene, words, word_mask, betas, given_action,
                                    given_target)
+        index = None
         if self.config.grounded and region is None:
-            region = (given_target if "target" in self.config.given
-                      else self.predicted_region(condition))
+            if "target" in self.config.given:
+                region = given_target
+            else:
+                region, index = self.choose_target(condition, scene)
         z = torch.randn(len(betas), self.config.latent, generator=generator,
                         device=betas.device)
-        return self.decode(z, condition, scene, region, frames), condition, region
+        return self.decode(z, condition, scene, region, frames, index), condition, region
+
+
+def has_objects(scene: SceneInput) -> bool:
+    """Whether the batch's scenes list object instances to ground on."""
+    return scene.objects is not None and bool(scene.objects.mask.any(1).all())
+
+
+def _outside_box(scene: SceneInput, index: Int[Tensor, " B"]) -> Float[Tensor, "B N"]:
+    """Each point's distance outside the chosen object's box (0 inside); the object's own
+    points are put infinitely far."""
+    assert scene.objects is not None
+    rows = scene.objects.rows(index.clamp(min=0))
+    offset = scene.xyz - rows["centre"][:, None]
+    c, s = rows["yaw"].cos()[:, None], rows["yaw"].sin()[:, None]
+    local = torch.stack([c * offset[..., 0] + s * offset[..., 1],
+                         -s * offset[..., 0] + c * offset[..., 1], offset[..., 2]], -1)
+    outside = (local.abs() - rows["size"][:, None] / 2).clamp(min=0).norm(dim=-1)
+    own = scene.instance == scene.objects.ids[torch.arange(len(index)), index.clamp(min=0)][:, None]
+    return outside.masked_fill(own, float("inf"))

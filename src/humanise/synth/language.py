@@ -441,3 +441,33 @@ __all__ = [
     "Reference", "SceneRelations", "Sr3DRecord", "Template", "describe", "indefinite",
     "is_plural", "read_sr3d", "realise", "relation_candidates", "sr3d_reference", "swap_verb",
 ]
+
+
+def paraphrase(text: str, action: str, scene_labels: list[str] | tuple[str, ...],
+               rng: np.random.Generator) -> str:
+    """``text`` said another way: its leading action phrase replaced by one of the action's
+    phrases (``ActionSpec.all_phrases``) and each object label it names by one of that
+    label's names in the scene (``humanise.scene.synonyms.names_in_scene``), all drawn
+    from ``rng``. Text that does not start with a phrase of the action keeps its verb."""
+    from humanise.scene.synonyms import names_in_scene
+
+    _check_action(action)
+    text = " ".join(text.lower().split())
+    phrases = REGISTRY[action].all_phrases
+    lead = max((p for p in phrases if text == p or text.startswith(p + " ")), key=len,
+               default=None)
+    head = 0  # the phrase is never renamed ("go to bed on" names no bed)
+    if lead is not None:
+        chosen = phrases[int(rng.integers(len(phrases)))]
+        text, head = chosen + text[len(lead):], len(chosen)
+    names = names_in_scene(scene_labels)
+    if not names:
+        return text
+    pattern = re.compile(r"\b(" + "|".join(re.escape(n) for n in
+                                            sorted(names, key=len, reverse=True)) + r")\b")
+
+    def rename(match: re.Match[str]) -> str:
+        options = names[match.group(1)]
+        return options[int(rng.integers(len(options)))]
+
+    return text[:head] + pattern.sub(rename, text[head:])

@@ -1,4 +1,5 @@
-"""Scene and motion sources for synthesis: a folder of files, or ``procedural:N``.
+"""Scene and motion sources for synthesis: a folder of files, ``procedural:N`` or
+``procedural:A-B`` (seeds A to B).
 
 ``prepare_inputs`` turns every source item into the dataset's own files, once (a re-run
 keeps what is there): normalised scenes in ``DIR/scenes``, 30 fps motions on the body model
@@ -36,6 +37,7 @@ log = logging.getLogger(__name__)
 SCENE_SUFFIXES = (".npz", ".glb", ".gltf", ".ply")
 MOTION_SUFFIXES = (".npz", ".bvh")
 _PROCEDURAL = re.compile(r"^procedural:(\d+)$")
+_PROCEDURAL_RANGE = re.compile(r"^procedural:(\d+)-(\d+)$")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,7 +55,8 @@ def _folder_items(folder: Path, suffixes: tuple[str, ...], what: str) -> list[It
     """The folder's inputs, ids from their names; names that map to one id (``a b.npz``,
     ``a_b.npz``) get ``-2``, ``-3``, ... in name order, and the log says so."""
     if not folder.is_dir():
-        raise UserError(f"{what} source is neither a folder nor procedural:N", folder)
+        raise UserError(f"{what} source is neither a folder nor procedural:N (or, for "
+                        "scenes, procedural:A-B)", folder)
     items: list[Item] = []
     taken: set[str] = set()
     for path in sorted(folder.iterdir()):
@@ -74,16 +77,24 @@ def _folder_items(folder: Path, suffixes: tuple[str, ...], what: str) -> list[It
 
 
 def scene_items(source: str) -> list[Item]:
-    """``procedural:N``: N rooms, seeds 0, 1, ..., cycling through the room types (so every
-    action finds targets: beds and sofas are in bedrooms and living rooms)."""
+    """``procedural:N``: N rooms, seeds 0, 1, ..., N - 1; ``procedural:A-B``: seeds A to B
+    (rooms a model trained on ``procedural:N`` never saw, for N <= A). The room type cycles
+    with the seed (so every action finds targets: beds and sofas are in bedrooms and living
+    rooms)."""
     from humanise.scene import ROOM_TYPES
 
     match = _PROCEDURAL.match(source)
-    if match:
-        count = int(match.group(1))
+    seeds: range | None = range(int(match.group(1))) if match else None
+    ranged = _PROCEDURAL_RANGE.match(source)
+    if ranged:
+        first, last = int(ranged.group(1)), int(ranged.group(2))
+        if last < first:
+            raise UserError(f"procedural:{first}-{last}: the last seed is before the first")
+        seeds = range(first, last + 1)
+    if seeds is not None:
         return [Item(f"proc{seed:04d}",
                      f"procedural:{seed}:{ROOM_TYPES[seed % len(ROOM_TYPES)]}")
-                for seed in range(count)]
+                for seed in seeds]
     return _folder_items(Path(source), SCENE_SUFFIXES, "scene")
 
 

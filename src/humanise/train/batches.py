@@ -23,6 +23,7 @@ from humanise.geometry.transforms import rotation_about_z
 from humanise.model.config import ModelConfig
 from humanise.model.inputs import ModelScene
 from humanise.model.network import SceneInput
+from humanise.model.objects import ObjectTable, label_features, object_batch
 from humanise.model.representation import MotionRepresentation
 from humanise.model.text_encoder import TextFeatureCache
 
@@ -52,20 +53,29 @@ class Clip:
     rest_pelvis: Float[np.ndarray, " 3"]
     target_id: int
     target_centre: Float[np.ndarray, " 3"]
+    variants: tuple[str, ...] = ()
+    """Paraphrases of ``text`` that training may use in its place."""
+
+    def sentence(self, variant: int) -> str:
+        """The sentence (0) or one of its paraphrases (1, 2, ...)."""
+        return self.text if variant == 0 else self.variants[variant - 1]
 
 
 @dataclass
 class TrainingData:
     scenes: list[ModelScene]
     clips: list[Clip]
+    objects: list[ObjectTable] | None = None
+    """Each scene's groundable objects (object-grounded models only)."""
 
     @property
     def texts(self) -> list[str]:
-        return [c.text for c in self.clips]
+        """Every sentence a batch may use (paraphrases included)."""
+        return [t for c in self.clips for t in (c.text, *c.variants)]
 
     @classmethod
     def load(cls, root: Path, split: str, config: ModelConfig, seed: int,
-             body_backend: str = "anny") -> TrainingData:
+             body_backend: str = "anny", paraphrases: int = 0) -> TrainingData:
         from humanise import body
         from humanise.data import open_dataset
 
@@ -73,6 +83,7 @@ class TrainingData:
         wanted = [i for i, r in enumerate(dataset.metadata())
                   if r["split"] == split and r["action"] in config.actions]
         scenes: list[ModelScene] = []
+        tables: list[ObjectTable] = []
         scene_index: dict[str, int] = {}
         records = [dataset[i] for i in wanted]
         model = body.load(body_backend)
@@ -89,10 +100,15 @@ class TrainingData:
                 scenes.append(ModelScene.from_scene(
                     dataset.scene(sid), config.scene.num_points, scene_seed(seed, sid),
                     config.scene.use_color))
+                if grounds_objects(config):
+                    tables.append(ObjectTable.from_scene(
+                        dataset.scene(sid), scenes[-1].T_scene_model[:3, 3],
+                        config.object_points, scene_seed(seed, sid), config.scene.use_color))
             model_scene = scenes[scene_index[sid]]
             motion = record["motion"]
             keep = crop(motion.num_frames, config.motion.max_frames, record["action"])
-            target = dataset.scene(sid).object(record["target_object_id"])
+            scene = dataset.scene(sid)
+            target = scene.object(record["target_object_id"])
             clips.append(Clip(
                 scene=scene_index[sid], sample_id=record["sample_id"], text=record["text"],
                 action=config.actions.index(record["action"]),
@@ -101,8 +117,26 @@ class TrainingData:
                                        motion.body_pose[keep]], 1).astype(np.float32),
                 betas=motion.betas.astype(np.float32), rest_pelvis=rest_pelvis,
                 target_id=int(record["target_object_id"]),
-                target_centre=model_scene.to_model(target.center).astype(np.float32)))
-        return cls(scenes, clips)
+                target_centre=model_scene.to_model(target.center).astype(np.float32),
+                variants=_variants(record, [o.label for o in scene.objects], seed,
+                                   paraphrases)))
+        return cls(scenes, clips, tables if grounds_objects(config) else None)
+
+
+def grounds_objects(config: ModelConfig) -> bool:
+    return config.grounded and config.grounding == "objects"
+
+
+def _variants(record: dict[str, Any], labels: list[str], seed: int, count: int
+              ) -> tuple[str, ...]:
+    """``count`` paraphrases of a record's sentence, seeded by the run and the sample."""
+    if count <= 0:
+        return ()
+    from humanise.synth.language import paraphrase
+
+    rng = np.random.default_rng([seed, zlib.crc32(record["sample_id"].encode())])
+    return tuple(paraphrase(record["text"], record["action"], labels, rng)
+                 for _ in range(count))
 
 
 def _rest_pelvis(model, betas: np.ndarray) -> np.ndarray:
@@ -120,15 +154,19 @@ class Augment:
 
     yaw_bin: int = 0
     shift: tuple[float, float] = (0.0, 0.0)
+    variant: int = 0
+    """Which sentence: 0 the clip's own, k its k-th paraphrase."""
 
 
 def draw_augments(rng: np.random.Generator, count: int, yaw_bins: int,
-                  max_shift: float) -> list[Augment]:
+                  max_shift: float, variants: int = 0) -> list[Augment]:
     bins = rng.integers(0, yaw_bins, count) if yaw_bins > 1 else np.zeros(count, int)
     shifts = rng.uniform(-max_shift, max_shift, (count, 2)) if max_shift > 0 else \
         np.zeros((count, 2))
-    return [Augment(int(b), (float(s[0]), float(s[1]))) for b, s in zip(bins, shifts,
-                                                                           strict=True)]
+    # drawn last, and only with paraphrases, so runs without them keep their streams
+    chosen = rng.integers(0, variants + 1, count) if variants > 0 else np.zeros(count, int)
+    return [Augment(int(b), (float(s[0]), float(s[1])), int(v))
+            for b, s, v in zip(bins, shifts, chosen, strict=True)]
 
 
 class TokenCache:
@@ -206,11 +244,18 @@ def make_batch(data: TrainingData, indices: list[int], augments: list[Augment],
     scene_input = SceneInput(xyz=torch.stack(xyz).to(device),
                              features=torch.stack(features).to(device),
                              instance=torch.stack(instance).to(device))
+    if data.objects is not None:
+        tables = [data.objects[c.scene] for c in clips]
+        labels = label_features(texts, {lab for t in tables for lab in t.labels})
+        scene_input.objects = object_batch(
+            tables, np.asarray(bin_yaw(np.array([a.yaw_bin for a in augments]), yaw_bins)),
+            shift[:, :2].numpy(), labels).to(device)
     if cached:
         scene_input.tokens = torch.stack([c[0] for c in cached]).to(device)
         scene_input.token_xyz = torch.stack([c[1] for c in cached]).to(device)
         scene_input.token_index = torch.stack([c[2] for c in cached]).to(device)
-    words, word_mask = texts.batch([c.text for c in clips])
+    words, word_mask = texts.batch([c.sentence(a.variant) for c, a in zip(clips, augments,
+                                                                          strict=True)])
     return {
         "scene": scene_input,
         "words": words.to(device), "word_mask": word_mask.to(device),

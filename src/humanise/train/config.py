@@ -43,6 +43,10 @@ class DataConfig:
     scene and bin."""
     shift_augment: float = 0.5
     """Shift scene and motion jointly by up to this many metres in x and y."""
+    paraphrases: int = 0
+    """Paraphrased variants of each clip's sentence (other verbs, label synonyms:
+    ``humanise.synth.language.paraphrase``), drawn once per clip; each step uses the
+    sentence or one of them."""
     val_every: int = 1
     """Evaluate on the val split every this many epochs."""
     log_every: int = 10

@@ -124,7 +124,8 @@ def train(data: Path, out: Path, config: TrainConfig, *, resume: bool = False,
                         "another --out", out)
 
     torch.set_num_threads(max(1, torch.get_num_threads()))
-    train_data = TrainingData.load(data, "train", config.model, config.seed)
+    train_data = TrainingData.load(data, "train", config.model, config.seed,
+                                   paraphrases=config.data.paraphrases)
     val_data = TrainingData.load(data, "val", config.model, config.seed)
     if not train_data.clips:
         raise UserError("the dataset's train split has no samples of the model's actions "
@@ -187,7 +188,8 @@ def train(data: Path, out: Path, config: TrainConfig, *, resume: bool = False,
                 break
             chosen = order[b * batch_size:(b + 1) * batch_size]
             augments = draw_augments(np.random.default_rng([config.seed, state.epoch, b]),
-                                     len(chosen), bins, config.data.shift_augment)
+                                     len(chosen), bins, config.data.shift_augment,
+                                     config.data.paraphrases)
             mine = list(range(world.rank, len(chosen), world.size))
             batch = make_batch(train_data, [int(chosen[i]) for i in mine],
                                [augments[i] for i in mine], bins, model.representation,

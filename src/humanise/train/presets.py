@@ -72,6 +72,14 @@ def grounded() -> TrainConfig:
     return replace(base, model=replace(base.model, grounded=True))
 
 
+def objects() -> TrainConfig:
+    """``cpu`` grounded on object instances (``humanise.model.object_grounder``): the
+    shipped model."""
+    base = cpu()
+    return replace(base, model=replace(base.model, grounded=True, grounding="objects"),
+                   data=replace(base.data, paraphrases=2))
+
+
 def _loss(base: Callable[[], TrainConfig], **weights: float) -> Callable[[], TrainConfig]:
     def make() -> TrainConfig:
         config = base()
@@ -98,7 +106,7 @@ def _scene_kind(base: Callable[[], TrainConfig], kind: str) -> Callable[[], Trai
 
 
 PRESETS: dict[str, Callable[[], TrainConfig]] = {"tiny": tiny, "cpu": cpu, "paper": paper,
-                                                 "grounded": grounded}
+                                                 "grounded": grounded, "objects": objects}
 # Paper Table 2's ablations, on the cpu and paper sizes
 for _name, _base in (("cpu", cpu), ("paper", paper)):
     PRESETS[f"{_name}-no-orientation-loss"] = _loss(_base, orientation=0.0)

@@ -60,7 +60,7 @@ class MotionGenerator(Protocol):
     """What the panel needs of ``humanise.model.generator.Generator``."""
 
     def generate(self, scene: Scene, text: str, k: int = ..., frames: int = ...,
-                 seed: int = ...) -> Generation: ...
+                 seed: int = ..., refine: bool = ...) -> Generation: ...
 
 
 def load_generator(checkpoint: str | Path | None, device: str = "cpu") -> Generator:
@@ -153,6 +153,9 @@ def _status(shown: Shown) -> str:
         target = "target ({:.2f}, {:.2f}, {:.2f}) m".format(*centre)
         if shown.target is not None:
             target += f": {html.escape(shown.target.label)} ({shown.target.id})"
+        chosen = getattr(gen, "target_object", None)
+        if chosen is not None:  # the object-grounded model's choice and its probability
+            target += f", chosen with p = {chosen.probability:.2f}"
     motions = len(gen.motions)
     frames = motions and len(gen.motions[0].trans)
     took = f"{motions} × {frames} frames in {shown.seconds:.1f} s"
@@ -176,8 +179,9 @@ class GeneratePanel:
     def __init__(self, generator: MotionGenerator,
                  extra_motions: Sequence[tuple[str, Motion]] = (), k: int = DEFAULT_K,
                  frames: int = DEFAULT_FRAMES, seed: int = DEFAULT_SEED,
-                 autoplay: bool = True) -> None:
+                 autoplay: bool = True, refine: bool = True) -> None:
         self.generator = generator
+        self.refine = refine
         self.extra_motions = list(extra_motions)
         self.initial = Request("", _clip(k, *K_RANGE), _clip(frames, *FRAMES_RANGE),
                                _clip(seed, 0, MAX_SEED))
@@ -268,7 +272,8 @@ class GeneratePanel:
             raise UserError("no scene to generate in: start the viewer with --scene")
         start = time.perf_counter()
         generation = self.generator.generate(scene, text, k=request.k,
-                                             frames=request.frames, seed=request.seed)
+                                             frames=request.frames, seed=request.seed,
+                                             refine=self.refine)
         seconds = time.perf_counter() - start
         if self.app.scene is not scene:
             raise UserError("the scene changed while generating: generate again")
@@ -281,7 +286,9 @@ class GeneratePanel:
         requested at ``time.perf_counter()`` = ``started``."""
         centre = np.asarray(generation.target_centre, dtype=np.float64)
         finite = centre.shape == (3,) and bool(np.isfinite(centre).all())
-        target = object_at(scene, centre) if finite else None
+        chosen = getattr(generation, "target_object", None)  # object-grounded models
+        target = (scene.object(chosen.id) if chosen is not None
+                  else object_at(scene, centre) if finite else None)
         self.shown = Shown(generation, scene, target, seconds)
         app = self.app
         app.set_highlight(Highlight(

@@ -291,13 +291,14 @@ def make_server(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,
 
 
 def default_panels(browser: Any = None, extra_motions: Sequence[tuple[str, Motion]] = (),
-                   start: str | None = None, generator: Any = None) -> list[Panel]:
+                   start: str | None = None, generator: Any = None,
+                   refine: bool = True) -> list[Panel]:
     """The standard panels: scene, highlights, caption, timeline; dataset browsing when
     ``browser`` (a ``humanise.viz.browse.DatasetBrowser``) is given, starting at sample
     ``start`` (default: the first), with ``extra_motions`` shown beside every sample; and
     generation from a sentence when ``generator`` (``humanise.model.generator.Generator``
     or anything with its ``generate``) is given, with ``extra_motions`` shown beside the
-    generated ones."""
+    generated ones (refined after decoding unless ``refine`` is False)."""
     from humanise.viz import panels
 
     result: list[Panel] = [panels.ScenePanel(), panels.HighlightPanel(),
@@ -308,7 +309,7 @@ def default_panels(browser: Any = None, extra_motions: Sequence[tuple[str, Motio
     if generator is not None:
         from humanise.viz.generate_panel import GeneratePanel
 
-        result.append(GeneratePanel(generator, extra_motions=extra_motions))
+        result.append(GeneratePanel(generator, extra_motions=extra_motions, refine=refine))
     return result
 
 

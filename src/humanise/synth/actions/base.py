@@ -101,6 +101,13 @@ class ActionSpec:
     anchor_first: bool = False  # the anchor is the first frame (stand up), else the last
     # body parts (canonical joint names) allowed to touch the target; None: the whole body
     touching: frozenset[str] | None = frozenset()
+    # more ways to say it, beyond ``verbs``: training paraphrases draw from both
+    # (``humanise.synth.language.paraphrase``); synthesis keeps to ``verbs``
+    phrasings: tuple[str, ...] = ()
+
+    @property
+    def all_phrases(self) -> tuple[str, ...]:
+        return self.verbs + self.phrasings
 
     def anchor_frame(self, num_frames: int) -> int:
         return 0 if self.anchor_first else num_frames - 1

@@ -61,4 +61,6 @@ class LieDown(ActionSpec):
 
 
 LIE_DOWN = LieDown("lie_down", ("lie down on", "lie on", "stretch out on"), "surface",
-                   touching=None)
+                   touching=None,
+                   phrasings=("lay down on", "lie flat on", "recline on", "have a lie down on",
+                              "go to bed on"))

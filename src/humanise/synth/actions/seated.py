@@ -64,6 +64,10 @@ class Seated(ActionSpec):
 
 
 SIT = Seated("sit", ("sit on", "sit down on", "take a seat on", "have a seat on"), "seat",
-             touching=SEATED_BONES)
+             touching=SEATED_BONES,
+             phrasings=("sit down in", "be seated on", "perch on", "sit yourself down on",
+                        "rest on"))
 STAND_UP = Seated("stand_up", ("stand up from", "get up from", "rise from"), "seat",
-                  anchor_first=True, touching=SEATED_BONES)
+                  anchor_first=True, touching=SEATED_BONES,
+                  phrasings=("get off", "stand up off", "rise up from", "get out of",
+                             "leave"))

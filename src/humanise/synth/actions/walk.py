@@ -64,4 +64,6 @@ class Walk(ActionSpec):
         return {"steps": int(bin_[1:])}
 
 
-WALK = Walk("walk", ("walk to", "go to", "walk over to", "approach", "head over to"), "none")
+WALK = Walk("walk", ("walk to", "go to", "walk over to", "approach", "head over to"), "none",
+            phrasings=("move to", "make your way to", "walk up to", "go over to",
+                       "step over to", "come to"))

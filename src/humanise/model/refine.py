@@ -1,0 +1,333 @@
+"""Refinement after decoding: small corrections that make each sample touch its target and
+keep out of everything else.
+
+A decoded motion is nearly right; what is left is centimetres to decimetres: a pelvis in
+the air above the seat, a forearm through the coffee table, a body behind the wall. The
+refinement optimises, for all k samples in one batch, residuals of the root translation,
+the global orientation and the body pose, each a linear spline over ``knots`` knots (so a
+correction at the anchor frame spreads smoothly over its neighbours), against:
+
+- penetration: the body's capsules (``humanise.synth.body_volume``, the synthesis' own
+  collision volume) against the scene's points other than the floor and the target's group
+  (the target and what rests on it), as signed distances along the nearest point's normal,
+  so walls push a body back into the room (``Obstacles``: one k-d tree per scene; both
+  faces of a wall point towards the middle of the floor);
+- contact at the anchor frame, by the success test's own rules (``eval/success.py``): sit,
+  stand up and lie down put the pelvis inside the target's footprint and within a band
+  above its surface; walk ends within reach of the footprint, facing it;
+- the feet: a foot that is down in the decoded motion (ankle within 5 cm of its lowest
+  height in the clip) does not slide between judged frames, and no ankle goes below the
+  floor;
+- staying close: the residuals' size and their knot-to-knot change.
+
+Adam on the knots for ``steps`` steps; nearest points are looked up again every
+``requery_every`` steps. The result is the decoded motion plus the residuals.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+from jaxtyping import Float, Int
+from torch import Tensor
+
+from humanise.body.skeleton import joint_index
+from humanise.geometry.rotations import axis_angle_to_matrix
+from humanise.scene.labels import NYU40_IDS
+from humanise.scene.normalise import FLOOR
+from humanise.scene.surfaces import resting_on, support_height
+from humanise.scene.types import Scene, SceneObject
+
+SEATED = ("sit", "stand_up", "lie_down")
+SEARCH_RADIUS = 0.35  # metres: farther obstacle points cannot touch a capsule (radii < 0.2)
+NEIGHBOURS = 4  # nearest points looked at per capsule sample
+
+
+@dataclass(frozen=True)
+class RefineConfig:
+    steps: int = 30
+    """Adam steps."""
+    lr: float = 0.02
+    knots: int = 6
+    """Knots of each residual's linear spline over the clip."""
+    frame_step: int = 2
+    """The body is posed and judged on every this-many-th frame (and the anchor frame)."""
+    requery_every: int = 15
+    """Steps between nearest-point lookups."""
+    penetration: float = 20.0
+    contact: float = 10.0
+    feet: float = 2.0
+    prior: float = 1.0
+    smooth: float = 1.0
+    pelvis_band: tuple[float, float] = (0.08, 0.30)
+    """Where the pelvis joint should end above the surface (success allows -0.05 to
+    0.40 m)."""
+    footprint_inside: float = 0.05
+    """How far inside the target's footprint the seated pelvis should be (metres)."""
+    reach: float = 0.35
+    """Walk: the pelvis within this distance of the target's footprint (success: 0.5)."""
+
+
+@dataclass
+class Obstacles:
+    """A scene's points that a body may collide with (everything but the floor), with
+    their normals, instances and a k-d tree: built once per scene."""
+
+    points: Float[np.ndarray, "N 3"]
+    normals: Float[np.ndarray, "N 3"]
+    instance: Int[np.ndarray, " N"]
+    tree: Any  # a scipy cKDTree, None without points
+
+    @classmethod
+    def of(cls, scene: Scene) -> Obstacles:
+        from scipy.spatial import cKDTree
+
+        keep = scene.semantic_ids != FLOOR
+        points = scene.points[keep].astype(np.float64)
+        if scene.normals is not None:
+            normals = scene.normals[keep].astype(np.float64)
+        else:  # without normals the sign is a guess: up
+            normals = np.zeros_like(points)
+            normals[:, 2] = 1.0
+        # a wall's both faces point into the room: a body that passed its inner face is
+        # pulled back, not pushed on through its outer one
+        wall = scene.semantic_ids[keep] == NYU40_IDS["wall"]
+        floor = scene.points[scene.semantic_ids == FLOOR]
+        middle = (floor if len(floor) else scene.points)[:, :2].mean(0)
+        inward = np.zeros_like(points)
+        inward[:, :2] = middle - points[:, :2]
+        flip = wall & ((normals * inward).sum(1) < 0)
+        normals[flip] *= -1
+        return cls(points, normals, scene.instance_ids[keep].astype(np.int64),
+                   cKDTree(points) if len(points) else None)
+
+
+@dataclass
+class RefineTarget:
+    """What one sample's refinement needs: its action, target (whose group it may touch:
+    the target and what rests on it), surface height and floor, and the scene's
+    obstacles."""
+
+    action: str
+    target: SceneObject
+    group: tuple[int, ...]
+    surface: float | None
+    floor_z: float
+    obstacles: Obstacles
+
+    @classmethod
+    def prepare(cls, scene: Scene, target: SceneObject, action: str, obstacles: Obstacles,
+                floor_z: float = 0.0) -> RefineTarget:
+        return cls(action, target, (target.id, *resting_on(scene, target)),
+                   support_height(scene, target), floor_z, obstacles)
+
+
+def _apply(spline: Tensor, trans: Tensor, rotations: Tensor, d_trans: Tensor,
+           d_orient: Tensor, d_pose: Tensor) -> tuple[Tensor, Tensor]:
+    """The motion with the residual splines added: translation plus, the global rotation
+    turned (on the left), each joint's local rotation turned (on the right)."""
+    t_new = trans + torch.einsum("tk,bkc->btc", spline, d_trans)
+    orient = axis_angle_to_matrix(torch.einsum("tk,bkc->btc", spline, d_orient))
+    pose = axis_angle_to_matrix(torch.einsum("tk,bkjc->btjc", spline, d_pose))
+    return t_new, torch.cat([orient[:, :, None] @ rotations[:, :, :1],
+                             rotations[:, :, 1:] @ pose], dim=2)
+
+
+def _spline(frames: int, knots: int) -> Tensor:
+    """``[T, K]`` linear-interpolation weights of K knots spread over T frames."""
+    at = torch.linspace(0, knots - 1, frames)
+    weights = (1 - (at[:, None] - torch.arange(knots)[None]).abs()).clamp(min=0)
+    return weights / weights.sum(1, keepdim=True)
+
+
+class Refiner:
+    """Refines batches of decoded motions for one body model (see the module doc)."""
+
+    def __init__(self, model, config: RefineConfig | None = None) -> None:
+        from humanise.body.markers import SequenceMarkers
+        from humanise.synth.body_volume import build_capsules
+
+        self.config = config or RefineConfig()
+        self.model = model
+        self.rig = SequenceMarkers(model)
+        caps = build_capsules(model)
+        self._parent = torch.as_tensor(caps.parent)
+        self._child = torch.as_tensor(np.maximum(caps.child, 0))
+        self._is_bone = torch.as_tensor(caps.child >= 0)
+        self._before = torch.as_tensor(np.maximum(caps.before, 0))
+        self._extend = torch.as_tensor(caps.extend, dtype=torch.float32)
+        self._fraction = torch.as_tensor(caps.fraction, dtype=torch.float32)
+        self.radius = torch.as_tensor(caps.radius, dtype=torch.float32)
+        self._ankles = [joint_index("left_ankle"), joint_index("right_ankle")]
+
+    def capsule_samples(self, joints: Float[Tensor, "... 22 3"]) -> Float[Tensor, "... S 3"]:
+        """The capsules' axis samples (``Capsules.samples``, differentiable)."""
+        start = joints[..., self._parent, :]
+        beyond = start + self._extend[:, None] * (start - joints[..., self._before, :])
+        end = torch.where(self._is_bone[:, None], joints[..., self._child, :], beyond)
+        return start + self._fraction[:, None] * (end - start)
+
+    def refine(self, targets: list[RefineTarget], trans: Float[Tensor, "K T 3"],
+               rotations: Float[Tensor, "K T 22 3 3"], betas: Float[Tensor, "1 S"]
+               ) -> tuple[Tensor, Tensor, dict[str, float]]:
+        """Refined ``trans`` (the body model's translation, scene frame) and rotations
+        (local, the root's global) of k samples, each against its own target
+        (``targets[i]``; one action for all), and the mean loss terms before and after."""
+        cfg = self.config
+        k, frames = trans.shape[:2]
+        if len(targets) != k or len({t.action for t in targets}) != 1:
+            raise ValueError("refine: one target per sample, all of one action")
+        action = targets[0].action
+        rig = self.rig.prepare(betas)
+        anchor = 0 if action == "stand_up" else frames - 1
+        judged = sorted({*range(0, frames, cfg.frame_step), anchor})
+        full_spline = _spline(frames, min(cfg.knots, frames))
+        knots = full_spline.shape[1]
+        # the body is posed on the judged frames only: the residuals are splines, so
+        # what holds there holds between
+        spline = full_spline[judged]
+        trans_j, rotations_j = trans[:, judged], rotations[:, judged]
+        anchor_j = judged.index(anchor)
+        d_trans = torch.zeros(k, knots, 3, requires_grad=True)
+        d_orient = torch.zeros(k, knots, 3, requires_grad=True)
+        d_pose = torch.zeros(k, knots, 21, 3, requires_grad=True)
+        optimiser = torch.optim.Adam([d_trans, d_orient, d_pose], lr=cfg.lr)
+        with torch.no_grad():
+            _, joints0 = self.rig(rig, trans_j, rotations_j)
+            ankle_z = joints0[..., self._ankles, 2]
+            planted = ankle_z <= ankle_z.min(dim=1, keepdim=True).values + 0.05  # [K, T, 2]
+        boxes = _Boxes(targets)
+        nearest = None
+        first: dict[str, float] = {}
+        terms: dict[str, Tensor] = {}
+        for step in range(cfg.steps + 1):
+            t_new, r_new = _apply(spline, trans_j, rotations_j, d_trans, d_orient, d_pose)
+            _, joints = self.rig(rig, t_new, r_new)
+            samples = self.capsule_samples(joints)  # [K, J, S, 3]
+            if nearest is None or step % cfg.requery_every == 0:
+                nearest = _nearest_points(targets, samples.detach())
+            terms = self._terms(boxes, action, joints, r_new, samples, nearest, planted,
+                                anchor_j, d_trans, d_orient, d_pose)
+            total = sum(getattr(cfg, name) * value for name, value in terms.items())
+            if step == 0:
+                first = {name: float(v.detach()) for name, v in terms.items()}
+            if step == cfg.steps:
+                break
+            optimiser.zero_grad()
+            total.backward()  # type: ignore[union-attr]
+            optimiser.step()
+        report = {f"{name}_before": v for name, v in first.items()}
+        report.update({f"{name}_after": float(v.detach()) for name, v in terms.items()})
+        with torch.no_grad():
+            t_all, r_all = _apply(full_spline, trans, rotations, d_trans, d_orient, d_pose)
+        return t_all, r_all, report
+
+    def _terms(self, boxes: _Boxes, action: str, joints: Tensor, rotations: Tensor,
+               samples: Tensor, nearest: tuple[Tensor, Tensor, Tensor], planted: Tensor,
+               anchor: int, d_trans: Tensor, d_orient: Tensor, d_pose: Tensor
+               ) -> dict[str, Tensor]:
+        k = len(joints)
+        points, normals, valid = nearest
+        radius = self.radius.expand(samples.shape[:-1])
+        signed = ((samples - points) * normals).sum(-1)
+        close = valid & ((samples - points).norm(dim=-1) < radius + 0.05)
+        penetration = ((radius - signed).clamp(min=0) * close).square().sum() / k
+        contact = self._contact(boxes, action, joints[:, anchor], rotations[:, anchor]) / k
+        ankles = joints[..., self._ankles, :]
+        slide = (ankles[:, 1:, :, :2] - ankles[:, :-1, :, :2]).norm(dim=-1)
+        held = planted[:, 1:] & planted[:, :-1]
+        under = (boxes.floor_z[:, None, None] + 0.04 - ankles[..., 2]).clamp(min=0)
+        feet = ((slide * held).square().sum() + under.square().sum()) / k
+        prior = (d_trans.square().sum() + 0.5 * d_orient.square().sum()
+                 + 0.1 * d_pose.square().sum()) / k
+        smooth = sum((d[:, 1:] - d[:, :-1]).square().sum()
+                     for d in (d_trans, d_orient, d_pose)) / k
+        return {"penetration": penetration, "contact": contact, "feet": feet, "prior": prior,
+                "smooth": smooth}  # type: ignore[dict-item]
+
+    def _contact(self, boxes: _Boxes, action: str, joints: Tensor, rotations: Tensor
+                 ) -> Tensor:
+        """The anchor frame's distance from the success test's conditions, per action."""
+        cfg = self.config
+        pelvis = joints[:, 0]
+        outside = boxes.footprint_sdf(pelvis[:, :2])
+        if action in SEATED:
+            height = pelvis[:, 2] - boxes.surface
+            low, high = cfg.pelvis_band
+            per_sample = ((outside + cfg.footprint_inside).clamp(min=0).square()
+                          + (low - height).clamp(min=0).square()
+                          + (height - high).clamp(min=0).square())
+            return (per_sample * boxes.has_surface).sum()
+        # walk: within reach, facing the footprint's nearest point (anny's front is -y)
+        far = (outside - cfg.reach).clamp(min=0).square()
+        forward = -rotations[:, 0, :2, 1]
+        towards = boxes.nearest_on_footprint(pelvis[:, :2]) - pelvis[:, :2]
+        cos = (forward * towards).sum(-1) / (forward.norm(dim=-1) * towards.norm(dim=-1)
+                                             ).clamp(min=1e-6)
+        facing = (0.95 - cos).clamp(min=0) * (outside > 0.02)
+        return (far + 0.1 * facing).sum()
+
+
+def _nearest_points(targets: list[RefineTarget], samples: Tensor
+                    ) -> tuple[Tensor, Tensor, Tensor]:
+    """Each sample point's nearest obstacle point outside its target's group, and that
+    point's normal; ``valid`` is False where none is within ``SEARCH_RADIUS`` among the
+    ``NEIGHBOURS`` nearest (near the target its own points come first: what hides behind
+    them cannot be reached without touching the target)."""
+    obstacles = targets[0].obstacles
+    points = torch.zeros_like(samples)
+    normals = torch.zeros_like(samples)
+    valid = torch.zeros(samples.shape[:-1], dtype=torch.bool)
+    if obstacles.tree is None:
+        return points, normals, valid
+    flat = samples.reshape(len(samples), -1, 3)
+    _, index = obstacles.tree.query(flat.reshape(-1, 3).numpy(), k=NEIGHBOURS,
+                                    distance_upper_bound=SEARCH_RADIUS)
+    index = index.reshape(len(samples), -1, NEIGHBOURS)
+    found = index < len(obstacles.points)
+    safe = np.where(found, index, 0)
+    for row, target in enumerate(targets):
+        usable = found[row] & ~np.isin(obstacles.instance[safe[row]], target.group)
+        first = usable.argmax(axis=1)
+        pick = safe[row][np.arange(len(first)), first]
+        shape = samples[row].shape
+        points[row] = torch.as_tensor(obstacles.points[pick], dtype=samples.dtype).view(shape)
+        normals[row] = torch.as_tensor(obstacles.normals[pick], dtype=samples.dtype).view(shape)
+        valid[row] = torch.as_tensor(usable.any(axis=1)).view(shape[:-1])
+    return points, normals, valid
+
+
+class _Boxes:
+    """The samples' targets as tensors: footprint rectangles, surfaces, floors."""
+
+    def __init__(self, targets: list[RefineTarget]) -> None:
+        objs = [t.target for t in targets]
+        self.centre = torch.as_tensor(np.array([o.center[:2] for o in objs]), dtype=torch.float32)
+        self.half = torch.as_tensor(np.array([o.size[:2] / 2 for o in objs]), dtype=torch.float32)
+        yaw = np.array([o.yaw for o in objs])
+        self.cos = torch.as_tensor(np.cos(yaw), dtype=torch.float32)
+        self.sin = torch.as_tensor(np.sin(yaw), dtype=torch.float32)
+        self.surface = torch.as_tensor([t.surface if t.surface is not None else 0.0
+                                        for t in targets], dtype=torch.float32)
+        self.has_surface = torch.as_tensor([t.surface is not None for t in targets],
+                                           dtype=torch.float32)
+        self.floor_z = torch.as_tensor([t.floor_z for t in targets], dtype=torch.float32)
+
+    def local(self, xy: Tensor) -> Tensor:
+        d = xy - self.centre
+        return torch.stack([self.cos * d[:, 0] + self.sin * d[:, 1],
+                            -self.sin * d[:, 0] + self.cos * d[:, 1]], -1)
+
+    def footprint_sdf(self, xy: Float[Tensor, "K 2"]) -> Float[Tensor, " K"]:
+        """Signed distance to each footprint rectangle (negative inside)."""
+        q = self.local(xy).abs() - self.half
+        return q.clamp(min=0).norm(dim=-1) + q.max(dim=-1).values.clamp(max=0)
+
+    def nearest_on_footprint(self, xy: Float[Tensor, "K 2"]) -> Float[Tensor, "K 2"]:
+        local = torch.maximum(torch.minimum(self.local(xy), self.half), -self.half)
+        back = torch.stack([self.cos * local[:, 0] - self.sin * local[:, 1],
+                            self.sin * local[:, 0] + self.cos * local[:, 1]], -1)
+        return back + self.centre
