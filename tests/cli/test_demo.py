@@ -183,7 +183,7 @@ def test_shipped_path_error_when_absent(tmp_path, monkeypatch, capsys):
     with pytest.raises(UserError, match="no shipped checkpoint"):
         shipped.path()
     # the commands that default to it say so in one line, before any work
-    assert main(["generate", "--scene", "procedural:1", "--text", "sit on the bed",
+    assert main(["generate", "--scene", "procedural:14", "--text", "sit on the bed",
                  "--out", str(tmp_path / "g.npz")]) == 2
     assert "pass --checkpoint RUN" in _one_error_line(capsys.readouterr().err)
     assert main(["demo", "--out", str(tmp_path / "demo")]) == 2

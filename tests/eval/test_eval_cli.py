@@ -165,10 +165,12 @@ def test_export_ships_a_run_in_half_precision(scored_run, tiny_dataset, tmp_path
     assert size < 0.6 * (scored_run / "model.safetensors").stat().st_size
     dataset = open_dataset(tiny_dataset)
     scene = dataset.scene(dataset.metadata()[0]["scene_id"])
+    # the decoders compared, whatever the room holds
     full = Generator.from_checkpoint(scored_run).generate(scene, "sit on the bed", k=2,
-                                                          frames=20, seed=3)
+                                                          frames=20, seed=3, anyway=True,
+                                                          refine=False)
     half = Generator.from_checkpoint(out).generate(scene, "sit on the bed", k=2, frames=20,
-                                                   seed=3)
+                                                   seed=3, anyway=True, refine=False)
     for a, b in zip(full.motions, half.motions, strict=True):
         assert np.abs(a.trans - b.trans).max() < 0.02  # float16 weights: millimetres
     clips = [full.motions[0]]

@@ -221,21 +221,21 @@ def test_a_given_run_trains_and_keeps_given(given_run):
 def test_the_generator_asks_for_what_the_model_takes(given_run, room, kwargs, message):
     generator = Generator.from_checkpoint(given_run)
     with pytest.raises(UserError, match=message):
-        generator.generate(room, "sit on the bed", k=2, frames=10, **kwargs)
+        generator.generate(room, "sit on the stool", k=2, frames=10, **kwargs)
 
 
 def test_the_generator_feeds_the_given_action_and_target(given_run, room):
     generator = Generator.from_checkpoint(given_run)
     centre = np.array([0.4, -0.3, 0.5])
-    sit = generator.generate(room, "sit on the bed", k=2, frames=12, seed=1, action="sit",
+    sit = generator.generate(room, "sit on the stool", k=2, frames=12, seed=1, action="sit",
                              target_centre=centre)
-    walk = generator.generate(room, "sit on the bed", k=2, frames=12, seed=1, action="walk",
+    walk = generator.generate(room, "sit on the stool", k=2, frames=12, seed=1, action="walk",
                               target_centre=centre)
     assert not np.allclose(sit.motions[0].body_pose, walk.motions[0].body_pose)
     assert sit.motions[0].action == "sit" and walk.motions[0].action == "walk"
     assert sit.meta["given_action"] == "sit" and sit.meta["given_target"]
     np.testing.assert_allclose(sit.target_centre, centre, atol=1e-6)
-    elsewhere = generator.generate(room, "sit on the bed", k=2, frames=12, seed=1,
+    elsewhere = generator.generate(room, "sit on the stool", k=2, frames=12, seed=1,
                                    action="sit", target_centre=centre + [1.0, 0.5, 0.0])
     assert not np.allclose(sit.motions[0].body_pose, elsewhere.motions[0].body_pose)
 
@@ -254,7 +254,7 @@ def test_an_old_checkpoint_without_given_loads_and_takes_nothing(given_run, tmp_
     save(old / "model", {f"model.{k}": v for k, v in plain.state_dict().items()}, meta)
     generator = Generator.from_checkpoint(old)
     assert generator.takes == ()
-    out = generator.generate(room, "sit on the bed", k=1, frames=8, action="sit")
+    out = generator.generate(room, "sit on the stool", k=1, frames=8, action="sit")
     assert out.meta["given_action"] is None  # ignored: this model does not take it
     shutil.rmtree(old)
 

@@ -80,3 +80,30 @@ def test_a_sentence_naming_nothing_is_refused_unless_asked(generator):
     anyway = generator.generate(scene, "sit on the piano", k=1, frames=10, anyway=True,
                                 refine=False)
     assert len(anyway.motions) == 1
+
+
+REAL_NAMES = {"painted wooden stool": "stool", "wooden bookshelf worn": "bookshelf"}
+
+
+def real_two_stools(shelf_side: float):
+    """The real living room's shell and assets in a layout no model trained on: two of its
+    stools, its bookshelf beside one of them, its sofa; asset names made plain labels."""
+    from tests.viz.layouts import living_room_layout
+
+    scene = living_room_layout(
+        [("painted_wooden_stool_1k.gltf", (-1.5, 0.5), 0.0),
+         ("painted_wooden_stool_1k.gltf", (1.5, 0.5), 0.0),
+         ("wooden_bookshelf_worn_1k.gltf", (2.4 * shelf_side, 1.6), np.pi),
+         ("sofa_03_1k.gltf", (0.0, -2.2), 0.0)], "living_room_two_stools")
+    objects = [dataclasses.replace(o, label=REAL_NAMES.get(o.label, o.label))
+               for o in scene.objects]
+    return dataclasses.replace(scene, objects=objects)
+
+
+@pytest.mark.parametrize("shelf_side", [-1.0, 1.0])
+def test_the_real_room_stool_closest_to_the_bookshelf(generator, realdata, shelf_side):
+    scene = real_two_stools(shelf_side)
+    stools = [o for o in scene.objects if o.label == "stool"]
+    assert len(stools) == 2
+    near = min(stools, key=lambda o: abs(o.center[0] - 2.4 * shelf_side))
+    assert chosen_id(generator, scene, "sit on the stool closest to the bookshelf") == near.id

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 FINGERPRINT = Path(__file__).with_name("shipped_fingerprint.json")
-CASE = {"scene": "procedural:3", "text": "sit on the bed", "k": 3, "frames": 40, "seed": 11}
+CASE = {"scene": "procedural:1007", "text": "sit on the bed", "k": 3, "frames": 40, "seed": 11}
 FRAMES = (0, 20, 39)
 
 

@@ -602,3 +602,41 @@ def test_read_sr3d_errors(tmp_path, content, message):
         read_sr3d(path)
     text = str(info.value)
     assert message in text and str(path) in text and "\n" not in text
+
+
+def test_paraphrase_swaps_the_verb_within_its_action_and_labels_for_their_names():
+    from humanise.scene.synonyms import names_in_scene
+    from humanise.synth.actions import REGISTRY
+    from humanise.synth.language import paraphrase
+
+    labels = ["armchair", "coffee table", "sofa", "table"]
+    names = names_in_scene(labels)
+    rng = np.random.default_rng(0)
+    seen = set()
+    for _ in range(40):
+        text = paraphrase("Sit on the armchair closest to the coffee table", "sit", labels, rng)
+        lead = next(p for p in REGISTRY["sit"].all_phrases if text.startswith(p + " "))
+        seat, _, anchor = text[len(lead) + 1:].removeprefix("the ").partition(
+            " closest to the ")
+        assert seat in names["armchair"] and anchor in names["coffee table"]
+        seen.add(text)
+    assert len(seen) > 10  # it varies
+    again = np.random.default_rng(0)
+    assert paraphrase("sit on the sofa", "sit", labels, again) == paraphrase(
+        "sit on the sofa", "sit", labels, np.random.default_rng(0))
+    # "table" names two labels here, so the coffee table is never called that
+    assert "table" not in names["coffee table"]
+
+
+def test_a_verb_phrase_is_never_renamed():
+    from humanise.synth.language import paraphrase
+
+    class Fixed:  # an rng that always picks "go to bed on" for lie down
+        def integers(self, n):
+            from humanise.synth.actions import REGISTRY
+
+            phrases = REGISTRY["lie_down"].all_phrases
+            return phrases.index("go to bed on") if n == len(phrases) else 0
+
+    assert paraphrase("lie down on the sofa", "lie_down", ["bed", "sofa"], Fixed()
+                      ) == "go to bed on the sofa"

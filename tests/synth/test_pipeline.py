@@ -229,3 +229,15 @@ def test_tasks_cover_every_pair_once_one_scene_each_big_ones_first():
     assert all(len(ms) <= 4 for _, ms in groups[-5:])  # small ones to even out the end
     assert len(groups) < len(jobs) / 8  # a scene is prepared a few times at most
     assert all(len(ms) == 1 for _, ms in tasks(jobs, workers=1, smallest=1))
+
+
+def test_procedural_seed_ranges_name_rooms_a_model_never_saw():
+    from humanise.errors import UserError
+    from humanise.synth.sources import scene_items
+
+    items = scene_items("procedural:1000-1002")
+    assert [i.id for i in items] == ["proc1000", "proc1001", "proc1002"]
+    assert items[0].origin == "procedural:1000:bedroom"
+    assert [i.id for i in scene_items("procedural:2")] == ["proc0000", "proc0001"]
+    with pytest.raises(UserError, match="before the first"):
+        scene_items("procedural:5-3")

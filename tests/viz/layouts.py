@@ -94,13 +94,20 @@ def relaid_living_room() -> Scene:
     """The living room's shell (walls and ceiling in objects labelled walls) with its sofa
     and table moved against the east wall, the bookshelf in the middle and the curtain
     hanging by the west wall."""
-    parts = [(load(ASSETS / "living_room.gltf"), (0.0, 0.0), 0.0),
-             (load(ASSETS / "sofa_03_1k.gltf"), (2.45, 0.3), -np.pi / 2),
-             (load(ASSETS / "wooden_table_02_1k.gltf"), (1.2, 0.3), np.pi / 2),
-             (load(ASSETS / "wooden_bookshelf_worn_1k.gltf"), (-0.5, -0.8), 0.3),
-             (load(ASSETS / "curtain_open.gltf"), (0.0, 0.0), -np.pi / 2)]
+    return living_room_layout([("sofa_03_1k.gltf", (2.45, 0.3), -np.pi / 2),
+                               ("wooden_table_02_1k.gltf", (1.2, 0.3), np.pi / 2),
+                               ("wooden_bookshelf_worn_1k.gltf", (-0.5, -0.8), 0.3),
+                               ("curtain_open.gltf", (0.0, 0.0), -np.pi / 2)],
+                              "living_room_relaid")
+
+
+def living_room_layout(pieces: list[tuple[str, tuple[float, float], float]],
+                       scene_id: str) -> Scene:
+    """The living room's shell with the named assets of ``ASSETS`` placed at ``(x, y)``
+    and turned by ``yaw``: a real room in a layout of one's own (no model trained on it)."""
+    parts = [(_floor_labelled(load(ASSETS / "living_room.gltf")), (0.0, 0.0), 0.0),
+             *[(load(ASSETS / name), xy, yaw) for name, xy, yaw in pieces]]
     scenes, next_id = [], 1
-    parts[0] = (_floor_labelled(parts[0][0]), *parts[0][1:])
     for part, xy, yaw in parts:
         scenes.append(_placed(part, xy, yaw, next_id))
         next_id += len(part.objects)
@@ -112,4 +119,4 @@ def relaid_living_room() -> Scene:
                  normals=np.concatenate([s.normals for s in scenes]),
                  instance_ids=np.concatenate([s.instance_ids for s in scenes]),
                  semantic_ids=np.concatenate([s.semantic_ids for s in scenes]),
-                 objects=objects, scene_id="living_room_relaid", meta=dict(scenes[0].meta))
+                 objects=objects, scene_id=scene_id, meta=dict(scenes[0].meta))

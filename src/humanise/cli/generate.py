@@ -19,7 +19,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "grounded model, the chosen object and the probabilities over objects "
                     "beside the motions. A sentence that names no object of the scene is "
                     "refused unless --anyway. The same seed gives the same output.",
-        epilog='example: humanise generate --checkpoint runs/cpu --scene procedural:3 '
+        epilog='example: humanise generate --checkpoint runs/cpu --scene procedural:1007 '
                '--text "sit on the armchair near the desk" -k 10 --out sit.npz (without '
                '--checkpoint: the shipped model)')
     parser.add_argument("--checkpoint", type=nonempty_path, metavar="RUN",

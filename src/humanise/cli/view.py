@@ -24,7 +24,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "model (or --checkpoint's) in the scene, the predicted target and the "
                     "attention. Binds to "
                     "127.0.0.1 unless --host says otherwise; Ctrl-C stops it.",
-        epilog='example: humanise view --scene procedural:3 --checkpoint runs/cpu')
+        epilog='example: humanise view --scene procedural:1007 --checkpoint runs/cpu')
     parser.add_argument("--scene", metavar="S", type=scene_spec,
                         help="ScanNet folder, .glb/.gltf, .npz, or procedural:SEED")
     parser.add_argument("--motion", type=Path, nargs="+", action="extend", default=[],

@@ -28,6 +28,13 @@ FAMILY_COLUMNS: tuple[tuple[str, str, float, int], ...] = (
     ("goal_distance_m", "goal dist. m", 1.0, 3),
     ("success", "success %", 100.0, 1),
 )
+PER_CASE_MAX = 50  # reports with at most this many cases list every sentence
+CASE_COLUMNS: tuple[tuple[str, str, float, int], ...] = (
+    ("grounding_correct", "grounded", 1.0, 0),
+    ("success", "success %", 100.0, 0),
+    ("goal_distance_m", "goal dist. m", 1.0, 3),
+    ("nontarget_penetration_rate", "non-target pen. %", 100.0, 1),
+)
 ACTION_COLUMNS: tuple[tuple[str, str, float, int], ...] = (
     ("goal_distance_m", "goal dist. m", 1.0, 3),
     ("goal_distance_nearest_vertex_m", "goal dist. (nearest vertex) m", 1.0, 3),
@@ -89,6 +96,13 @@ def markdown(report: dict[str, Any]) -> str:
                 lines.append(_row(f"{_label(result)}: {family}",
                                   result["per_relation_family"].get(family, {}),
                                   FAMILY_COLUMNS))
+    if 0 < report.get("cases", 0) <= PER_CASE_MAX:
+        lines += ["", "## per sentence", ""]
+        lines += _header("model: sentence", CASE_COLUMNS)
+        for result in report["models"]:
+            for case_id, figures in result.get("per_case", {}).items():
+                text = case_id.split(":", 2)[-1]
+                lines.append(_row(f"{_label(result)}: {text}", figures, CASE_COLUMNS))
     for action in report.get("actions", []):
         lines += ["", f"## {action.replace('_', ' ')}", ""]
         lines += _header("model", ACTION_COLUMNS)

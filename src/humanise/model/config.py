@@ -139,6 +139,16 @@ class ModelConfig:
                 or not set(given) <= set(GIVEN_INPUTS) or len(set(given)) != len(given)):
             raise ValueError(f"model.given = {given!r}: expected a list of distinct inputs "
                              f"out of {list(GIVEN_INPUTS)}, e.g. [\"action\"]")
+        for name, value in (("width", self.width), ("heads", self.heads),
+                            ("condition_width", self.condition_width), ("latent", self.latent),
+                            ("gru_hidden", self.gru_hidden),
+                            ("decoder_layers", self.decoder_layers),
+                            ("decoder_ff", self.decoder_ff)):
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise ValueError(f"model.{name} = {value!r}: expected a positive integer")
+        if self.width % self.heads:
+            raise ValueError(f"model.width = {self.width} is not divisible by model.heads = "
+                             f"{self.heads}")
         if self.grounding not in ("tokens", "objects"):
             raise ValueError(f"model.grounding = {self.grounding!r}: expected \"tokens\" or "
                              "\"objects\"")

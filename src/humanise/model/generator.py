@@ -151,7 +151,11 @@ class Generator:
         if text.width != text_meta.get("width", text.width):
             raise UserError(f"the run used a {text_meta['width']}-wide text encoder; "
                             f"{text.name} is {text.width} wide", stem.with_suffix(".json"))
-        model = HumaniseCVAE(config.model, text.width)
+        try:
+            model = HumaniseCVAE(config.model, text.width)
+        except (ValueError, AssertionError, RuntimeError) as err:
+            raise UserError(f"the checkpoint's config does not make a model ({err})",
+                            stem.with_suffix(".json")) from None
         state = {k[len("model."):]: v for k, v in tensors.items() if k.startswith("model.")}
         missing, unexpected = model.load_state_dict(state, strict=False)
         if missing or unexpected:
@@ -273,6 +277,12 @@ class Generator:
         if target_centre is not None and not use_target:
             log.warning("target_centre is ignored: this model neither is grounded nor "
                         "takes the target centre")
+        if not isinstance(text, str) or not _is_utf8(text):
+            raise UserError("the text is not valid UTF-8: write the sentence in UTF-8")
+        if not text.strip():
+            raise UserError("empty text: say what to do, e.g. 'sit on the sofa'")
+        if scene.num_points == 0:
+            raise UserError(f"scene {scene.scene_id!r} has no points")
         complaint = nothing_named(text, [o.label for o in scene.objects], scene.scene_id)
         if complaint is not None and not anyway:
             raise UserError(complaint)
@@ -420,3 +430,13 @@ def _nearest_object(scene: Scene, prepared: ModelScene, centre_model: np.ndarray
         return None
     centre = centre_model + prepared.T_scene_model[:3, 3]
     return min(objects, key=lambda o: float(np.linalg.norm(o.center[:2] - centre[:2]))).id
+
+
+def _is_utf8(text: str) -> bool:
+    """False for text holding lone surrogates: how Python passes command-line bytes that are
+    not UTF-8 (``surrogateescape``)."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
