@@ -72,7 +72,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         data = args.data
         if data is None:
-            from humanise.synth.pipeline import SynthConfig, synthesize
+            from humanise.synth.config import SynthConfig
+            from humanise.synth.pipeline import synthesize
 
             data = Path(tmp) / "data"
             synthesize(SynthConfig(scenes="procedural:8", motions="procedural:2"), data,

@@ -37,7 +37,7 @@ def median_seconds(generator, scene, text: str, refine: bool) -> float:
 
 def main() -> None:
     from humanise.model.generator import Generator
-    from humanise.viz.sources import load_scene_spec
+    from humanise.scene.specs import load_scene_spec
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--checkpoint", type=Path, help="run folder (default: shipped)")

@@ -26,7 +26,8 @@ from humanise.data import open_dataset
 from humanise.data.format import motion_path, prepared_path, read_stats
 from humanise.motion import load_motion
 from humanise.synth.align import AlignConfig, evaluate, prepare_scene
-from humanise.synth.pipeline import SynthConfig, synthesize
+from humanise.synth.config import SynthConfig
+from humanise.synth.pipeline import synthesize
 from humanise.synth.targets import usable
 
 

@@ -29,9 +29,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from humanise.model.batches import TokenCache, TrainingData, draw_augments, make_batch
 from humanise.model.text_encoder import TextEncoder, TextFeatureCache
 from humanise.train import presets
-from humanise.train.batches import TokenCache, TrainingData, draw_augments, make_batch
 from humanise.train.loop import _loss, _optimizer, build_model
 from humanise.train.markers import markers_function
 
@@ -75,7 +75,7 @@ def step_times(name: str, data_dir: Path, steps: int, device: torch.device,
         sync(device)
         if i:  # the first step warms up
             times.append(time.perf_counter() - start)
-            frames.append(inputs["motion"].shape[1])
+            frames.append(inputs.motion.shape[1])
             body_times.append(body_time(model, markers, inputs, device))
     step = float(np.median(times))
     return {"preset": name, "batch": size, "frames_padded": int(np.median(frames)),
@@ -85,11 +85,11 @@ def step_times(name: str, data_dir: Path, steps: int, device: torch.device,
 
 
 def body_time(model, markers, inputs, device) -> float:
-    pelvis, rotations = model.representation.decode(inputs["motion"])
+    pelvis, rotations = model.representation.decode(inputs.motion)
     rotations = rotations.detach().requires_grad_()
     sync(device)
     start = time.perf_counter()
-    out = markers(inputs["betas"], pelvis - inputs["rest_pelvis"][:, None], rotations)
+    out = markers(inputs.betas, pelvis - inputs.rest_pelvis[:, None], rotations)
     out.abs().sum().backward()
     sync(device)
     return time.perf_counter() - start
@@ -166,7 +166,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         data = args.data
         if data is None:
-            from humanise.synth.pipeline import SynthConfig, synthesize
+            from humanise.synth.config import SynthConfig
+            from humanise.synth.pipeline import synthesize
 
             data = Path(tmp) / "data"
             synthesize(SynthConfig(scenes="procedural:6", motions="procedural:6"), data,

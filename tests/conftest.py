@@ -38,7 +38,8 @@ def anny_model():
 def tiny_dataset(tmp_path_factory) -> Path:
     """A small synthesised dataset (4 procedural rooms, 2 fitted clips per action; about
     50 samples over train/val/test, 10 s) for the model, training and generation tests."""
-    from humanise.synth.pipeline import SynthConfig, synthesize
+    from humanise.synth.config import SynthConfig
+    from humanise.synth.pipeline import synthesize
 
     out = tmp_path_factory.mktemp("tiny_dataset") / "data"
     synthesize(SynthConfig(scenes="procedural:4", motions="procedural:2", points_per_m2=400.0),

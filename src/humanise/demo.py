@@ -344,8 +344,9 @@ def _generate(context: dict[str, Any], stages: Stages, scenes: list[DemoScene],
     from humanise import body
     from humanise.model import shipped
     from humanise.model.generator import Generator
+    from humanise.scene.specs import load_scene_spec
     from humanise.viz.render import RenderOptions, render_to_file
-    from humanise.viz.sources import load_scene_spec, load_weights
+    from humanise.viz.sources import load_weights
 
     out: Path = context["out"]
     sizes: Scale = context["sizes"]
@@ -415,7 +416,7 @@ def _bars(context: dict[str, Any]) -> bool:
 
 def _quick_eval(context: dict[str, Any], stages: Stages) -> dict[str, Any]:
     from humanise.model import shipped
-    from humanise.synth.pipeline import SynthConfig
+    from humanise.synth.config import SynthConfig
 
     out: Path = context["out"]
     sizes: Scale = context["sizes"]
@@ -524,7 +525,7 @@ def _full_pipeline(context: dict[str, Any], stages: Stages
     from humanise import body
     from humanise.data.report import report
     from humanise.eval.recognizer import train_recognizer
-    from humanise.synth.pipeline import SynthConfig
+    from humanise.synth.config import SynthConfig
     from humanise.train import presets
     from humanise.train.loop import train
     from humanise.train.pretrain_scene import pretrain_scene

@@ -85,10 +85,10 @@ def test_the_decoder_generates_any_length(frames):
     config = tiny()
     model = HumaniseCVAE(config, TEXT_WIDTH).eval()
     inputs = random_inputs(config)
-    motion, condition, region = model.sample(inputs["scene"], inputs["words"],
-                                             inputs["word_mask"], inputs["betas"], frames)
-    assert motion.shape == (3, frames, model.representation.dim)
-    assert torch.isfinite(motion).all() and region is None
+    sampled = model.sample(inputs["scene"], inputs["words"], inputs["word_mask"],
+                           inputs["betas"], frames)
+    assert sampled.motion.shape == (3, frames, model.representation.dim)
+    assert torch.isfinite(sampled.motion).all() and sampled.region is None
 
 
 def test_time_codes_mark_the_last_frame_the_same_for_any_length():

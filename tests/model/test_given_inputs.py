@@ -18,9 +18,9 @@ from humanise.errors import UserError
 from humanise.model.config import ModelConfig, as_dict, from_dict
 from humanise.model.generator import Generator
 from humanise.model.network import HumaniseCVAE
+from humanise.model.run_config import TrainConfig
 from humanise.scene import procedural
 from humanise.train import presets
-from humanise.train.config import TrainConfig
 from tests.model.test_cvae import TEXT_WIDTH, random_inputs, tiny
 
 
@@ -148,22 +148,21 @@ def test_grounded_sampling_with_a_given_target_uses_it_as_the_region():
     model = HumaniseCVAE(config, TEXT_WIDTH).eval()
     inputs = random_inputs(config)
     target = torch.tensor([[0.5, -0.3, 0.4], [-1.0, 0.2, 0.1], [0.0, 0.9, 0.6]])
-    _, _, region = model.sample(inputs["scene"], inputs["words"], inputs["word_mask"],
-                                inputs["betas"], 6, given_target=target)
+    region = model.sample(inputs["scene"], inputs["words"], inputs["word_mask"],
+                          inputs["betas"], 6, given_target=target).region
     torch.testing.assert_close(region, target)
     plain = HumaniseCVAE(tiny(grounded=True), TEXT_WIDTH).eval()
-    _, condition, predicted = plain.sample(inputs["scene"], inputs["words"],
-                                           inputs["word_mask"], inputs["betas"], 6,
-                                           given_target=target)
-    torch.testing.assert_close(predicted, plain.predicted_region(condition))
+    sampled = plain.sample(inputs["scene"], inputs["words"], inputs["word_mask"],
+                           inputs["betas"], 6, given_target=target)
+    torch.testing.assert_close(sampled.region, plain.predicted_region(sampled.condition))
 
 
 # ------------------------------------------------------------------ training
 def test_the_training_loss_feeds_the_batch_action(tiny_dataset):
     """A step through the loop's own loss: the gradient reaches the condition FC's columns
     of the actions in the batch and of the target projection, and only those actions'."""
+    from humanise.model.batches import Augment, TrainingData, make_batch
     from humanise.model.text_encoder import TextEncoder, TextFeatureCache
-    from humanise.train.batches import Augment, TrainingData, make_batch
     from humanise.train.loop import _loss, build_model
 
     config = presets.override(presets.get("tiny"), ['model.given=["action","target"]'])
@@ -180,7 +179,7 @@ def test_the_training_loss_feeds_the_batch_action(tiny_dataset):
     width, betas = config.model.width, config.model.num_betas
     grad = model.condition_fc[0].weight.grad
     actions = grad[:, 2 * width + betas:2 * width + betas + len(config.model.actions)]
-    present = set(batch["action"].tolist())
+    present = set(batch.action.tolist())
     for index in range(len(config.model.actions)):
         assert (actions[:, index].abs().sum() > 0) == (index in present)
     assert model.given_target_proj[0].weight.grad.abs().sum() > 0
@@ -242,7 +241,7 @@ def test_the_generator_feeds_the_given_action_and_target(given_run, room):
 
 def test_an_old_checkpoint_without_given_loads_and_takes_nothing(given_run, tmp_path, room):
     """A checkpoint of a plain model whose saved config predates ``model.given``."""
-    from humanise.train.checkpoint import load, save
+    from humanise.data.checkpoint import load, save
 
     _, meta = load(given_run / "model", kind="model")
     plain = HumaniseCVAE(presets.get("tiny").model, meta["text_encoder"]["width"])

@@ -128,11 +128,11 @@ def test_the_network_grounds_on_objects_and_decodes_from_the_chosen_one():
     np.testing.assert_allclose(out.region_centre[:, :2],
                                inputs["scene"].objects.centre[[0, 1], [1, 3], :2])
     model.eval()
-    motion, condition, region = model.sample(inputs["scene"], inputs["words"],
-                                             inputs["word_mask"], inputs["betas"], 6)
-    best = condition.object_logits.argmax(-1)
-    np.testing.assert_allclose(region, model.object_region(inputs["scene"], best))
-    assert motion.shape == (2, 6, model.representation.dim)
+    sampled = model.sample(inputs["scene"], inputs["words"], inputs["word_mask"],
+                           inputs["betas"], 6)
+    best = sampled.condition.object_logits.argmax(-1)
+    np.testing.assert_allclose(sampled.region, model.object_region(inputs["scene"], best))
+    assert sampled.motion.shape == (2, 6, model.representation.dim)
 
 
 def test_scenes_without_objects_fall_back_to_token_grounding():

@@ -19,7 +19,7 @@ FRAMES = (0, 20, 39)
 def fingerprint() -> dict:
     from humanise.model import shipped
     from humanise.model.generator import Generator
-    from humanise.viz.sources import load_scene_spec
+    from humanise.scene.specs import load_scene_spec
 
     generator = Generator.from_checkpoint(shipped.path())
     result = generator.generate(load_scene_spec(CASE["scene"]), CASE["text"], k=CASE["k"],

@@ -14,7 +14,8 @@ import pytest
 
 from humanise.data import open_dataset
 from humanise.errors import UserError
-from humanise.synth.pipeline import SynthConfig, synthesize
+from humanise.synth.config import SynthConfig
+from humanise.synth.pipeline import synthesize
 from humanise.synth.sources import scene_items
 
 CONFIG = SynthConfig(scenes="procedural:2", motions="procedural:1", points_per_m2=400.0)

@@ -17,8 +17,9 @@ from humanise.scene.normalise import FLOOR
 from humanise.scene.rooms import furniture as kit
 from humanise.scene.surfaces import resting_on
 from humanise.synth.align import AlignConfig, evaluate, prepare_scene
+from humanise.synth.config import SynthConfig
 from humanise.synth.fitted import Fit, clip_seed, plan_scene
-from humanise.synth.pipeline import SynthConfig, synthesize
+from humanise.synth.pipeline import synthesize
 from humanise.synth.prepared import prepare_motion
 from tests.synth.scenes import room
 

@@ -17,8 +17,10 @@ from humanise.data.report import report
 from humanise.errors import UserError
 from humanise.motion import Motion, load_motion, save_motion
 from humanise.synth.align import AlignConfig, evaluate, prepare_scene
-from humanise.synth.pipeline import CRASH_ENV, SynthConfig, synthesize
+from humanise.synth.config import SynthConfig
+from humanise.synth.pipeline import synthesize
 from humanise.synth.prepared import prepare_motion
+from humanise.synth.shard import CRASH_ENV
 from humanise.synth.targets import usable
 
 CONFIG = SynthConfig(scenes="procedural:3", motions="procedural:1", points_per_m2=400.0)
@@ -119,7 +121,7 @@ def test_a_worker_redoes_a_pair_from_numpy_files_alone(reference, tmp_path):
     targets = manifest["pairs"][shard.parent.name][shard.stem]
     code = ("import json, sys; from pathlib import Path; "
             "from humanise.synth.shard import run_pair; "
-            "from humanise.synth.pipeline import SynthConfig; "
+            "from humanise.synth.config import SynthConfig; "
             f"run_pair(Path({str(copy)!r}), {shard.parent.name!r}, {shard.stem!r}, "
             f"SynthConfig.from_dict(json.loads({json.dumps(config)!r})), "
             f"{targets!r}); "

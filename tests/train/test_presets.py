@@ -9,8 +9,8 @@ import json
 import pytest
 
 from humanise.cli.main import main
+from humanise.model.run_config import TrainConfig
 from humanise.train import presets
-from humanise.train.config import TrainConfig
 
 
 def test_the_paper_preset_has_the_paper_sizes():

@@ -17,11 +17,11 @@ import torch
 from safetensors.torch import load_file
 
 from humanise.cli.main import main
+from humanise.data.checkpoint import load
+from humanise.model.batches import Augment, TokenCache, TrainingData, scene_tensors
 from humanise.model.network import SceneInput
+from humanise.model.run_config import TrainConfig
 from humanise.train import presets
-from humanise.train.batches import Augment, TokenCache, TrainingData, scene_tensors
-from humanise.train.checkpoint import load
-from humanise.train.config import TrainConfig
 from humanise.train.loop import CRASH_ENV, build_model
 
 TINY = ["--preset", "tiny", "--no-progress"]
@@ -131,9 +131,9 @@ def test_cached_tokens_equal_the_encoder_on_rotated_and_shifted_scenes(tiny_data
 
 
 def test_a_batch_moves_scene_motion_and_target_together(tiny_dataset):
+    from humanise.model.batches import make_batch
     from humanise.model.representation import MotionRepresentation
     from humanise.model.text_encoder import TextEncoder, TextFeatureCache
-    from humanise.train.batches import make_batch
 
     config = presets.get("tiny")
     data = TrainingData.load(tiny_dataset, "train", config.model, config.seed)
@@ -148,14 +148,14 @@ def test_a_batch_moves_scene_motion_and_target_together(tiny_dataset):
     def moved_by_hand(x):
         return x @ quarter.T + offset
 
-    torch.testing.assert_close(moved["scene"].xyz, moved_by_hand(plain["scene"].xyz),
+    torch.testing.assert_close(moved.scene.xyz, moved_by_hand(plain.scene.xyz),
                                atol=1e-5, rtol=0)
-    torch.testing.assert_close(moved["motion"][..., :3],
-                               moved_by_hand(plain["motion"][..., :3]), atol=1e-5, rtol=0)
-    torch.testing.assert_close(moved["target_centre"], moved_by_hand(plain["target_centre"]),
+    torch.testing.assert_close(moved.motion[..., :3],
+                               moved_by_hand(plain.motion[..., :3]), atol=1e-5, rtol=0)
+    torch.testing.assert_close(moved.target_centre, moved_by_hand(plain.target_centre),
                                atol=1e-5, rtol=0)
     # the body pose is unchanged; only the global orientation turns
-    torch.testing.assert_close(moved["motion"][..., 9:], plain["motion"][..., 9:])
+    torch.testing.assert_close(moved.motion[..., 9:], plain.motion[..., 9:])
 
 
 @pytest.mark.parametrize("extra, message", [

@@ -20,8 +20,9 @@ from humanise.viz.generate_panel import (
     load_generator,
     object_at,
 )
+from humanise.viz.panels import default_panels
 from humanise.viz.render import scene_colors
-from humanise.viz.viewer import ViewerApp, default_panels, make_server
+from humanise.viz.viewer import ViewerApp, make_server
 from tests.viz.conftest import walking_motion
 from tests.viz.test_viewer import (
     as_image,

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from humanise.errors import UserError
+from humanise.scene.specs import load_scene_spec
 from humanise.viz.render import (
     MotionRenderer,
     RenderOptions,
@@ -16,7 +17,7 @@ from humanise.viz.render import (
     parse_size,
     render_to_file,
 )
-from humanise.viz.sources import load_scene_spec, load_weights
+from humanise.viz.sources import load_weights
 
 SMALL = RenderOptions(width=160, height=120, lod="proxy")
 

@@ -25,7 +25,8 @@ from humanise.scene import procedural
 from humanise.viz import panels
 from humanise.viz.browse import DatasetBrowser
 from humanise.viz.opening import VIEW_POINTS
-from humanise.viz.viewer import Highlight, ViewerApp, default_panels, make_server, url
+from humanise.viz.panels import default_panels
+from humanise.viz.viewer import Highlight, ViewerApp, make_server, url
 from tests.conftest import REALDATA
 from tests.viz.conftest import walking_motion
 from tests.viz.layouts import with_ceiling

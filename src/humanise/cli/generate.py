@@ -47,7 +47,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run_generate(args: argparse.Namespace) -> int:
     from humanise.model.generator import Generator
-    from humanise.viz.sources import load_scene_spec
+    from humanise.scene.specs import load_scene_spec
 
     checkpoint = args.checkpoint
     if checkpoint is None:

@@ -15,9 +15,9 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
-from humanise import __version__
 from humanise.cache import set_offline_environment
 from humanise.errors import UserError
+from humanise.version import __version__
 
 DESCRIPTION = """\
 humanise: language-conditioned human motion generation in 3D scenes.

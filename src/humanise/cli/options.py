@@ -16,8 +16,8 @@ from pathlib import Path
 
 from humanise.errors import UserError
 from humanise.io_utils import check_writable_folder, check_writable_under
+from humanise.scene.specs import PROCEDURAL_PREFIX
 
-PROCEDURAL_PREFIX = "procedural:"
 MAX_SEED = 2**63 - 1
 
 

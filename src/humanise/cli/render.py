@@ -61,8 +61,9 @@ def run_render(args: argparse.Namespace) -> int:
     from humanise import body
     from humanise.motion import load_motion
     from humanise.motion.types import check_body
+    from humanise.scene.specs import load_scene_spec
     from humanise.viz.render import RenderOptions, check_output, parse_size, render_to_file
-    from humanise.viz.sources import load_scene_spec, load_weights
+    from humanise.viz.sources import load_weights
 
     width, height = parse_size(args.size)
     check_output(args.out, args.strip, width, height)

@@ -72,7 +72,8 @@ def config_from(args: argparse.Namespace, config: type) -> Any:
 
 
 def run_synth(args: argparse.Namespace) -> int:
-    from humanise.synth.pipeline import SynthConfig, synthesize
+    from humanise.synth.config import SynthConfig
+    from humanise.synth.pipeline import synthesize
 
     align = config_from(args, AlignConfig)
     config = SynthConfig(scenes=args.scenes, motions=args.motions, seed=args.seed,

@@ -51,9 +51,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def build_app(args: argparse.Namespace, server=None):
     """The viewer for the parsed arguments (not started); ``UserError`` for bad input."""
+    from humanise.scene.specs import load_scene_spec
     from humanise.viz.generate_panel import load_generator
-    from humanise.viz.sources import load_motion_files, load_scene_spec
-    from humanise.viz.viewer import ViewerApp, default_panels, make_server
+    from humanise.viz.panels import default_panels
+    from humanise.viz.sources import load_motion_files
+    from humanise.viz.viewer import ViewerApp, make_server
 
     checkpoint = getattr(args, "checkpoint", None)
 

@@ -87,6 +87,9 @@ def _shard_arrays(path: Path) -> dict[str, np.ndarray]:
 
 
 def open_dataset(root: str | Path) -> Dataset:
+    """A synthesised dataset (``humanise synth``'s folder), its samples indexed by split;
+    a dataset still being written opens with the shards finished so far. ``UserError``
+    for a folder without a readable manifest."""
     root = Path(root)
     manifest = read_manifest(root)
     index = []

@@ -25,6 +25,7 @@ import numpy as np
 
 from humanise.errors import UserError
 from humanise.io_utils import read_npz, write_npz
+from humanise.versioned import read_versioned
 
 FORMAT = "humanise.dataset"
 VERSION = 2  # 2: per-scene pairs (fitted clips), targets hit per shard
@@ -92,15 +93,8 @@ def read_manifest(root: Path) -> dict[str, Any]:
     path = manifest_path(root)
     if not path.is_file():
         raise UserError("not a humanise dataset: no manifest.json", root)
-    try:
-        manifest = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as err:
-        raise UserError(f"unreadable manifest ({err})", path) from None
-    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
-        raise UserError("not a humanise dataset manifest", path)
-    if manifest.get("version") != VERSION:
-        raise UserError(f"dataset format version {manifest.get('version')!r}; this humanise "
-                        f"reads version {VERSION}: synthesise it again", path)
+    manifest = read_versioned(path, FORMAT, VERSION, "humanise dataset manifest",
+                              hint="synthesise it again")
     for key in ("scenes", "motions", "splits", "pairs"):
         if key not in manifest:
             raise UserError(f"manifest has no {key!r}", path)

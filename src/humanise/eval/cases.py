@@ -23,7 +23,6 @@ is the motion length to generate; the default is ``DEFAULT_FRAMES``.
 
 from __future__ import annotations
 
-import json
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +34,7 @@ from humanise.model.config import ACTIONS
 from humanise.motion.types import Motion
 from humanise.scene.surfaces import resting_on
 from humanise.scene.types import Scene, SceneObject
+from humanise.versioned import read_versioned
 
 CASES_FORMAT, CASES_VERSION = "humanise.eval_cases", 1
 DEFAULT_FRAMES = 90
@@ -85,7 +85,7 @@ def split_cases(root: Path, split: str, actions: tuple[str, ...], max_frames: in
     """Every sample of ``split`` whose action is in ``actions`` (``limit``: that many,
     spread evenly over the split's order, so every scene and action keeps its share)."""
     from humanise.data import open_dataset
-    from humanise.train.batches import crop
+    from humanise.model.batches import crop
 
     dataset = open_dataset(root)
     wanted = [i for i, r in enumerate(dataset.metadata())
@@ -115,15 +115,7 @@ def split_cases(root: Path, split: str, actions: tuple[str, ...], max_frames: in
 
 def file_cases(path: Path, scene: Scene) -> list[EvalCase]:
     """The cases of a cases file (see the module doc) in ``scene``."""
-    try:
-        doc = json.loads(Path(path).read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise UserError(f"unreadable cases file: {err}", path) from None
-    if not isinstance(doc, dict) or doc.get("format") != CASES_FORMAT:
-        raise UserError(f"not a cases file (expected format {CASES_FORMAT!r})", path)
-    if doc.get("version") != CASES_VERSION:
-        raise UserError(f"cases file version {doc.get('version')!r}, expected "
-                        f"{CASES_VERSION}", path)
+    doc = read_versioned(path, CASES_FORMAT, CASES_VERSION, "cases file")
     entries = doc.get("cases")
     if not isinstance(entries, list) or not entries:
         raise UserError("the cases file lists no cases", path)

@@ -48,7 +48,7 @@ def evaluate(runs: list[Path], options: runner.EvalOptions, out: Path, *,
     for generator, name in zip(generators, names, strict=True):
         runner._check_baseline(generator, options.baseline, name)
     scorer = Recognizer.load(recognizer or runs[0])
-    bodies = runner.Bodies()
+    bodies = runner.Bodies(device, generators[0].body_backend)
     actions = tuple(dict.fromkeys(a for g in generators for a in g.config.model.actions))
     start = time.perf_counter()
     if data is not None:
@@ -56,7 +56,7 @@ def evaluate(runs: list[Path], options: runner.EvalOptions, out: Path, *,
                             limit)
         source = f"{data} ({split} split)"
     else:
-        from humanise.viz.sources import load_scene_spec
+        from humanise.scene.specs import load_scene_spec
 
         assert cases_file is not None
         if scene is None:
@@ -81,10 +81,9 @@ def evaluate(runs: list[Path], options: runner.EvalOptions, out: Path, *,
                      if data is not None else None)
             result = runner.evaluate_model(generator, mine, options, scorer, bodies, recon,
                                            name, pool, index)
-            result["checkpoint"] = str(run)
-            result["checkpoint_step"] = generator.meta.get("state", {}).get("best_step")
-            result["fid"] = runner.frechet(result, truth) if truth is not None else None
-            results.append(result)
+            results.append({**result.figures, "checkpoint": str(run),
+                            "checkpoint_step": generator.meta.get("state", {}).get("best_step"),
+                            "fid": runner.frechet(result, truth) if truth is not None else None})
     report = {
         "format": FORMAT, "version": VERSION, "cases_source": source, "cases": len(cases),
         "actions": list(actions),
@@ -96,7 +95,7 @@ def evaluate(runs: list[Path], options: runner.EvalOptions, out: Path, *,
         "recognizer": str(recognizer or runs[0]),
         "machine": {"python": platform.python_version(), "processor": platform.machine()},
         "seconds": round(time.perf_counter() - start, 1),
-        "models": results, "data": truth,
+        "models": results, "data": None if truth is None else truth.figures,
     }
     _write(report, out)
     return report
@@ -114,19 +113,19 @@ def _names(runs: list[Path]) -> list[str]:
     return names
 
 
-def _public(value: Any) -> Any:
-    """The report without the pooled features (large, and private to the FID)."""
+def _plain(value: Any) -> Any:
+    """The report with numpy scalars as Python numbers, for JSON."""
     if isinstance(value, dict):
-        return {k: _public(v) for k, v in value.items() if not k.startswith("_")}
+        return {k: _plain(v) for k, v in value.items()}
     if isinstance(value, list):
-        return [_public(v) for v in value]
+        return [_plain(v) for v in value]
     if isinstance(value, np.floating | np.integer):
         return value.item()
     return value
 
 
 def _write(report: dict[str, Any], out: Path) -> None:
-    public = _public(report)
+    public = _plain(report)
     write_text_atomic(out.with_suffix(".md"), markdown(public))
     write_text_atomic(out, json.dumps(public, indent=1, sort_keys=False) + "\n")
 

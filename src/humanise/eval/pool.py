@@ -89,7 +89,7 @@ def _start(parent: int, runs: list[str], recognizer: str | None, device: str) ->
     torch.set_num_threads(1)  # one process per core: more threads only contend
     _WORKER["generators"] = [Generator.from_checkpoint(run, device=device) for run in runs]
     _WORKER["recognizer"] = None if recognizer is None else Recognizer.load(recognizer)
-    _WORKER["bodies"] = Bodies(device)
+    _WORKER["bodies"] = Bodies(device, _WORKER["generators"][0].body_backend)
 
 
 def _figures(run_index: int | None, cases: list[EvalCase], options: Any) -> tuple[dict, dict]:

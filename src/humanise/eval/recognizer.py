@@ -33,7 +33,7 @@ Training (``train_recognizer``) uses the dataset's train split with a class-bala
 cross-entropy, AdamW, a cosine learning rate and a random turn of each clip's canonical
 frame by up to +-30 degrees (``yaw_jitter_deg``), keeps the epoch with the best val accuracy
 (ties: the lower val loss), and writes ``recognizer.safetensors`` + ``recognizer.json``
-(``humanise.train.checkpoint``, kind ``recognizer``) into a run folder beside whatever is
+(``humanise.data.checkpoint``, kind ``recognizer``) into a run folder beside whatever is
 there. Seeded and deterministic on the CPU for a given torch thread count.
 """
 
@@ -326,7 +326,7 @@ class Recognizer:
     @classmethod
     def load(cls, path: str | Path) -> Recognizer:
         """The recogniser in a run folder (``RUN/recognizer.*``) or at a stem / file path."""
-        from humanise.train.checkpoint import load
+        from humanise.data.checkpoint import load
 
         path = Path(path)
         if path.is_dir():
@@ -366,7 +366,7 @@ class Recognizer:
     def save(self, out_dir: str | Path) -> Path:
         """Write ``out_dir/recognizer.safetensors`` + ``.json`` (atomically; nothing else in
         ``out_dir`` is touched). Returns the JSON's path."""
-        from humanise.train.checkpoint import save
+        from humanise.data.checkpoint import save
 
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)

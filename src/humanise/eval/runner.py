@@ -71,12 +71,13 @@ class Bodies:
     """The body model's views the metrics need: joints and markers of whole clips, and the
     proxy mesh of chosen frames."""
 
-    def __init__(self, device: str = "cpu") -> None:
+    def __init__(self, device: str = "cpu", backend: str = "anny") -> None:
         from humanise import body
         from humanise.body.markers import SequenceMarkers
         from humanise.body.regions import regions
 
-        self.model = body.load("anny", device=device)
+        self.backend = backend
+        self.model = body.load(backend, device=device)
         self.sequence = SequenceMarkers(self.model)
         self.faces = self.model.proxy_faces
         self.feet = regions(self.model, "proxy").feet
@@ -182,11 +183,21 @@ Figures = tuple[dict[str, dict[str, float]], dict[str, np.ndarray]]
 """Per case id: its figures, and the recogniser's features of its judged samples."""
 
 
+@dataclasses.dataclass
+class Results:
+    """One row of the evaluation: its ``figures`` (what the report shows: the overall,
+    per-action, per-relation-family and per-case figures) and each case's recogniser
+    ``features`` (``[samples, F]``, kept out of the report; the FID pools them)."""
+
+    figures: dict[str, Any]
+    features: dict[str, np.ndarray]
+
+
 def evaluate_model(generator: Any, cases: list[EvalCase], options: EvalOptions,
                    recognizer: Any = None, bodies: Bodies | None = None,
                    reconstruction: dict[str, dict[str, float]] | None = None,
                    name: str = "model", pool: Any = None, run_index: int = 0
-                   ) -> dict[str, Any]:
+                   ) -> Results:
     """Every generation figure of one model (see the module doc) and, given
     ``reconstruction`` (per-case errors of ``reconstruction_errors``), those too. With a
     ``pool`` (``eval.pool.CasePool``) the cases run in its workers, whose run
@@ -204,9 +215,9 @@ def evaluate_model(generator: Any, cases: list[EvalCase], options: EvalOptions,
     for case_id, figures in per_case.items():
         if reconstruction is not None and case_id in reconstruction:
             figures.update(reconstruction[case_id])
-    return {"name": name, "baseline": options.baseline, "cases": len(cases),
-            "seconds": round(time.perf_counter() - start, 2),
-            **summarise(cases, per_case, features)}
+    return Results({"name": name, "baseline": options.baseline, "cases": len(cases),
+                    "seconds": round(time.perf_counter() - start, 2),
+                    **summarise(cases, per_case, features)}, _ordered(cases, features))
 
 
 def model_figures(generator: Any, cases: list[EvalCase], options: EvalOptions,
@@ -281,7 +292,7 @@ def _target_points(case: EvalCase) -> np.ndarray:
 
 
 def evaluate_data(cases: list[EvalCase], options: EvalOptions, recognizer: Any = None,
-                  bodies: Bodies | None = None, pool: Any = None) -> dict[str, Any]:
+                  bodies: Bodies | None = None, pool: Any = None) -> Results:
     """The same figures for the cases' ground-truth clips (one sample each; no APD)."""
     truthful = [c for c in cases if c.truth is not None]
     bar = tqdm(total=len(truthful), desc="eval data", unit="case",
@@ -292,8 +303,8 @@ def evaluate_data(cases: list[EvalCase], options: EvalOptions, recognizer: Any =
     else:
         per_case, features = pool.figures(None, truthful, options, bar.update)
     bar.close()
-    return {"name": "test data", "cases": len(truthful),
-            **summarise(truthful, per_case, features)}
+    return Results({"name": "test data", "cases": len(truthful),
+                    **summarise(truthful, per_case, features)}, _ordered(truthful, features))
 
 
 def data_figures(cases: list[EvalCase], options: EvalOptions, recognizer: Any,
@@ -325,8 +336,8 @@ def reconstruction_errors(generator: Any, cases: list[EvalCase], root: Path, spl
     over the 22 canonical joints and MPVPE over the proxy mesh's vertices, millimetres.
     Only valid (unpadded) frames count."""
     from humanise.geometry.rotations import matrix_to_rotation_6d
+    from humanise.model.batches import Augment, TokenCache, TrainingData, make_batch
     from humanise.model.text_encoder import TextFeatureCache
-    from humanise.train.batches import Augment, TokenCache, TrainingData, make_batch
 
     config = generator.config
     model = generator.model
@@ -342,13 +353,13 @@ def reconstruction_errors(generator: Any, cases: list[EvalCase], root: Path, spl
         chosen = indices[start:start + batch_size]
         batch = make_batch(data, chosen, [Augment()] * len(chosen), 1, rep, texts, tokens,
                            generator.device)
-        out = model(batch["scene"], batch["words"], batch["word_mask"], batch["betas"],
-                    batch["motion"], batch["mask"], batch["target_id"],
-                    batch["target_centre"], sample_posterior=False, action=batch["action"])
+        out = model(batch.scene, batch.words, batch.word_mask, batch.betas,
+                    batch.motion, batch.mask, batch.target_id,
+                    batch.target_centre, sample_posterior=False, action=batch.action)
         pred_pelvis, pred_rot = rep.decode(out.motion)
-        true_pelvis, true_rot = rep.decode(batch["motion"])
+        true_pelvis, true_rot = rep.decode(batch.motion)
         pred_aa, true_aa = rep.axis_angle(pred_rot), rep.axis_angle(true_rot)
-        rest = batch["rest_pelvis"][:, None]
+        rest = batch.rest_pelvis[:, None]
         for row, index in enumerate(chosen):
             clip = data.clips[index]
             n = len(clip.pelvis)
@@ -359,9 +370,9 @@ def reconstruction_errors(generator: Any, cases: list[EvalCase], root: Path, spl
             pred_orient = matrix_to_rotation_6d(pred_rot[row:row + 1, :n, 0])
             true_orient = matrix_to_rotation_6d(true_rot[row:row + 1, :n, 0])
             pred_motion = _motion(pred_pelvis[row, :n] - rest[row], pred_aa[row, :n],
-                                  clip.betas)
+                                  clip.betas, bodies.backend)
             true_motion = _motion(true_pelvis[row, :n] - rest[row], true_aa[row, :n],
-                                  clip.betas)
+                                  clip.betas, bodies.backend)
             _, pred_joints = bodies.markers_and_joints([pred_motion])
             _, true_joints = bodies.markers_and_joints([true_motion])
             pred_mesh = bodies.clip_meshes([pred_motion])
@@ -380,12 +391,13 @@ def reconstruction_errors(generator: Any, cases: list[EvalCase], root: Path, spl
     return errors
 
 
-def _motion(trans: torch.Tensor, rotvec: torch.Tensor, betas: np.ndarray) -> Motion:
+def _motion(trans: torch.Tensor, rotvec: torch.Tensor, betas: np.ndarray,
+            backend: str) -> Motion:
     """A model-frame clip as a Motion (for the body model; the frame does not matter to
     errors between two clips in the same frame)."""
     r = rotvec.double().cpu().numpy()
     return Motion(fps=30.0, trans=trans.double().cpu().numpy(), global_orient=r[:, 0],
-                  body_pose=r[:, 1:], betas=np.asarray(betas), body_backend="anny")
+                  body_pose=r[:, 1:], betas=np.asarray(betas), body_backend=backend)
 
 
 # --------------------------------------------------------------------------- summaries
@@ -414,8 +426,11 @@ def summarise(cases: list[EvalCase], per_case: dict[str, dict[str, float]],
         if groups:
             out["overall"]["multimodality"] = feature_stats.multimodality(groups)
     out["per_case"] = {i: per_case[i] for i in ordered}
-    out["_features"] = {i: features[i] for i in ordered if i in features}
     return out
+
+
+def _ordered(cases: list[EvalCase], features: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    return {c.case_id: features[c.case_id] for c in cases if c.case_id in features}
 
 
 def foot_skating_ratio(joints: np.ndarray, floor_z: float) -> float:
@@ -442,9 +457,9 @@ def _means(rows: list[dict[str, float]]) -> dict[str, float]:
     return means
 
 
-def frechet(generated: dict[str, Any], data: dict[str, Any]) -> float | None:
+def frechet(generated: Results, data: Results) -> float | None:
     """FID of a model's pooled recogniser features against the test data's."""
-    a, b = generated.get("_features", {}), data.get("_features", {})
+    a, b = generated.features, data.features
     if not a or not b:
         return None
     return feature_stats.frechet_distance(np.concatenate(list(a.values())),

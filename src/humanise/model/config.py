@@ -1,6 +1,6 @@
 """The model's configuration: typed dataclasses, one docstring line per field.
 
-A ``ModelConfig`` fixes every size of the network; ``humanise.train.config`` adds the
+A ``ModelConfig`` fixes every size of the network; ``humanise.model.run_config`` adds the
 optimiser and data settings, and ``humanise.model.presets`` holds the named presets
 (``tiny``, ``cpu``, ``paper``, ``grounded`` and the paper's ablations) as Python objects.
 Configs round-trip through JSON (``as_dict`` / ``from_dict``) with a version field.

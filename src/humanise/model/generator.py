@@ -114,6 +114,12 @@ def _expand(condition: Condition, k: int) -> Condition:
 
 
 class Generator:
+    """A trained model ready to generate: ``Generator.from_checkpoint(run=None)`` loads a
+    run folder (or, without one, the shipped checkpoint); ``generate(scene, text, k=,
+    frames=, seed=, refine=True)`` grounds the sentence in the scene's objects, decodes k
+    motions conditioned on the chosen object and refines them against the scene, and
+    returns a ``Generation`` (motions, chosen object, probabilities over objects)."""
+
     def __init__(self, model: HumaniseCVAE, config, text: TextEncoder, meta: dict[str, Any],
                  device: torch.device) -> None:
         self.model = model.eval()
@@ -124,15 +130,17 @@ class Generator:
         self._scenes: dict[int, tuple[Scene, ModelScene, SceneInput, ObjectTable | None]] = {}
         from humanise import body
 
-        self.body = body.load("anny", device=device)
+        # the body the training data was posed on (checkpoints before this field: anny)
+        self.body_backend = str(meta.get("body_backend", "anny"))
+        self.body = body.load(self.body_backend, device=device)
 
     @classmethod
     def from_checkpoint(cls, run: str | Path | None = None, device: str = "cpu"
                         ) -> Generator:
         """The model of a run folder (or its model.json); without one, the checkpoint
         shipped with humanise."""
-        from humanise.train.checkpoint import load
-        from humanise.train.config import TrainConfig
+        from humanise.data.checkpoint import load
+        from humanise.model.run_config import TrainConfig
 
         if run is None:
             from humanise.model import shipped
@@ -182,7 +190,7 @@ class Generator:
         an object-grounded model, objects."""
         key = id(scene)
         if key not in self._scenes:
-            from humanise.train.batches import scene_seed
+            from humanise.model.batches import scene_seed
 
             if scene.num_points == 0:
                 raise UserError(f"scene {scene.scene_id!r} has no points")
@@ -215,7 +223,7 @@ class Generator:
         return self._scenes[id(scene)][3]
 
     def _objects(self, scene: Scene, prepared: ModelScene) -> ObjectTable | None:
-        from humanise.train.batches import scene_seed
+        from humanise.model.batches import scene_seed
 
         cfg = self.config.model
         if not self.model.grounds_objects:
@@ -355,7 +363,7 @@ class Generator:
                 "refined": refined or False}
         motions = [Motion(fps=30.0, trans=trans[i], global_orient=rotvec[i, :, 0],
                           body_pose=rotvec[i, :, 1:], betas=shape[0].cpu().numpy(),
-                          body_backend="anny",
+                          body_backend=self.body_backend,
                           action=action if use_action and action is not None else predicted,
                           source={"generated": text, "seed": seed, "sample": i})
                    for i in range(k)]

@@ -86,6 +86,18 @@ class Output:
     token region); None without object grounding."""
 
 
+@dataclass
+class Sampled:
+    """What ``HumaniseCVAE.sample`` returns."""
+
+    motion: Float[Tensor, "B T D"]
+    """The decoded motions (the model's representation: ``representation.decode``)."""
+    condition: Condition
+    """The condition they were decoded under (grounding, action logits, attention)."""
+    region: Float[Tensor, "B 3"] | None
+    """The region the decoder was conditioned on (grounded variants), model frame."""
+
+
 class HumaniseCVAE(nn.Module):
     def __init__(self, config: ModelConfig, text_width: int) -> None:
         super().__init__()
@@ -372,8 +384,7 @@ class HumaniseCVAE(nn.Module):
                frames: int, generator: torch.Generator | None = None,
                region: Float[Tensor, "B 3"] | None = None,
                given_action: Int[Tensor, " B"] | None = None,
-               given_target: Float[Tensor, "B 3"] | None = None
-               ) -> tuple[Float[Tensor, "B T D"], Condition, Tensor | None]:
+               given_target: Float[Tensor, "B 3"] | None = None) -> Sampled:
         """One motion per batch row from the prior; the grounded variant uses the
         predicted target region unless ``region`` is given (Table A3's true-target
         baseline), or the given target centre itself when the model takes one."""
@@ -387,7 +398,8 @@ class HumaniseCVAE(nn.Module):
                 region, index = self.choose_target(condition, scene)
         z = torch.randn(len(betas), self.config.latent, generator=generator,
                         device=betas.device)
-        return self.decode(z, condition, scene, region, frames, index), condition, region
+        return Sampled(self.decode(z, condition, scene, region, frames, index), condition,
+                       region)
 
 
 def has_objects(scene: SceneInput) -> bool:

@@ -70,7 +70,7 @@ def export(run: str | Path, recognizer: str | Path, out: str | Path = FOLDER,
     """Write a run's best weights (``RUN/model.*``) and a recogniser (``DIR/recognizer.*``)
     into ``out`` as the shipped checkpoint, floating tensors cast to float16 when ``half``
     (the JSONs say so under ``shipped``); returns ``out``."""
-    from humanise.train.checkpoint import load, save
+    from humanise.data.checkpoint import load, save
 
     out = Path(out)
     for source, stem, kind in ((Path(run), "model", "model"),

@@ -9,10 +9,8 @@ skipped, so a killed run resumes where it stopped; every pair's randomness deriv
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import logging
-import os
 import shutil
 from collections import Counter
 from collections.abc import Callable
@@ -33,7 +31,7 @@ from humanise.data.format import (
 )
 from humanise.errors import UserError
 from humanise.io_utils import write_text_atomic
-from humanise.synth.align import AlignConfig
+from humanise.synth.config import SynthConfig
 from humanise.synth.executors import executor
 from humanise.synth.shard import run_pair
 from humanise.synth.sources import fitted_per_action, motion_items, prepare_inputs, scene_items
@@ -41,30 +39,6 @@ from humanise.synth.sources import fitted_per_action, motion_items, prepare_inpu
 log = logging.getLogger(__name__)
 
 BACKENDS = ("local", "ray")
-
-
-@dataclasses.dataclass(frozen=True)
-class SynthConfig:
-    scenes: str
-    motions: str
-    seed: int = 0
-    per_pair: int = 1
-    body_backend: str = "anny"
-    points_per_m2: float = 1000.0  # procedural scenes
-    align: AlignConfig = dataclasses.field(default_factory=AlignConfig)
-
-    def as_dict(self) -> dict[str, Any]:
-        """The JSON form the manifest keeps."""
-        out = dataclasses.asdict(self)
-        out["backend"] = out.pop("body_backend")
-        return json.loads(json.dumps(out))  # tuples as lists, as read back
-
-    @classmethod
-    def from_dict(cls, values: dict[str, Any]) -> SynthConfig:
-        values = dict(values)
-        align: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v
-                                 for k, v in values.pop("align").items()}
-        return cls(body_backend=values.pop("backend"), align=AlignConfig(**align), **values)
 
 
 def split_scenes(scene_ids: list[str], seed: int) -> dict[str, str]:
@@ -96,22 +70,6 @@ def tasks(jobs: list[tuple[str, str]], workers: int, smallest: int
 def run_pairs(out: Path, scene_id: str, motion_ids: list[str], config: SynthConfig,
               targets: dict[str, list[int] | None]) -> list[dict]:
     return [run_pair(out, scene_id, m, config, targets[m]) for m in motion_ids]
-
-
-CRASH_ENV = "HUMANISE_SYNTH_CRASH_ONCE"
-
-
-def crash_once(scene_id: str, motion_id: str) -> None:
-    """Fault injection for the tests: with ``$HUMANISE_SYNTH_CRASH_ONCE`` set to
-    ``<scene_id>/<motion_id>:<marker file>``, the first worker to reach that pair dies
-    (a hard exit, as if killed) and leaves the marker, so the retry goes through."""
-    spec = os.environ.get(CRASH_ENV)
-    if not spec:
-        return
-    pair, _, marker = spec.partition(":")
-    if pair == f"{scene_id}/{motion_id}" and not os.path.exists(marker):
-        Path(marker).write_text("crashed")
-        os._exit(17)
 
 
 def synthesize(config: SynthConfig, out: Path, *, workers: int = 1, backend: str = "local",

@@ -21,7 +21,9 @@ from humanise.io_utils import atomic_path
 from humanise.motion.types import Motion
 from humanise.synth.actions import spec
 from humanise.synth.body_volume import CollisionRule
+from humanise.synth.placement import PreparedMotion
 from humanise.synth.sweep import SweepTree
+from humanise.versioned import check_versioned, versioned
 
 if TYPE_CHECKING:
     from humanise.body.types import BodyModel
@@ -31,27 +33,6 @@ FORMAT = "humanise.prepared_motion"
 VERSION = 2
 SUPPORT_PROBE = 0.02  # metres: the support check probes the floor under planted feet this often
 MAX_PROBES = 4000
-
-
-@dataclasses.dataclass
-class PreparedMotion:
-    """A clip's geometry for the alignment checks, in the clip's own frame."""
-
-    motion: Motion
-    action: str
-    anchor: int
-    ref_xy: np.ndarray  # [2] the anchor frame's pelvis
-    ref_angle: float  # the anchor frame's heading (radians from +x)
-    anchor_vertices: np.ndarray  # [V, 3] the proxy mesh at the anchor frame, float32
-    patch: np.ndarray  # [P] its vertex ids resting on the target
-    planted: np.ndarray  # [M, 3] planted foot points (one per SUPPORT_PROBE of ground)
-    capsule_axes: np.ndarray  # [T, S, 3] samples along the bones' axes, float32
-    capsule_radius: np.ndarray  # [S]
-    capsule_core: np.ndarray  # [S] no scene point may come closer to the axis (CollisionRule)
-    capsule_exempt: np.ndarray  # [S] bool: may touch the target (sit, stand up, lie down)
-    rest_pelvis: np.ndarray
-    rule: CollisionRule
-    sweeps: tuple[SweepTree | None, SweepTree | None]  # (the others, the exempt samples)
 
 
 def _heading(motion_rotvec: np.ndarray, pelvis: np.ndarray, neck: np.ndarray) -> float:
@@ -133,7 +114,7 @@ _ARRAYS = ("ref_xy", "anchor_vertices", "patch", "planted", "capsule_axes", "cap
 
 def save_prepared(prepared: PreparedMotion, path: str | Path) -> None:
     """Write everything but the motion itself (the dataset keeps it in ``motions/``)."""
-    header = {"format": FORMAT, "version": VERSION, "action": prepared.action,
+    header = {**versioned(FORMAT, VERSION, {}), "action": prepared.action,
               "anchor": prepared.anchor, "ref_angle": prepared.ref_angle,
               "num_frames": prepared.motion.num_frames,
               "rule": dataclasses.asdict(prepared.rule),
@@ -154,9 +135,9 @@ def load_prepared(path: str | Path, motion: Motion,
     rule = rule or CollisionRule()
     try:
         with np.load(path, allow_pickle=False) as data:
-            header = json.loads(str(data["header_json"]))
-            if (header.get("format") != FORMAT or header.get("version") != VERSION
-                    or header.get("num_frames") != motion.num_frames):
+            header = check_versioned(json.loads(str(data["header_json"])), FORMAT, VERSION,
+                                     "prepared motion", path)
+            if header.get("num_frames") != motion.num_frames:
                 raise UserError("not a prepared motion for this clip", path)
             if header.get("rule") != dataclasses.asdict(rule):
                 raise UserError(f"prepared under another collision rule {header.get('rule')}",

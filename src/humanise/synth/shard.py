@@ -12,6 +12,7 @@ depend on which worker ran it, or when.
 
 from __future__ import annotations
 
+import os
 import time
 import zlib
 from collections import Counter, OrderedDict
@@ -35,7 +36,23 @@ from humanise.synth.prepared import load_prepared
 from humanise.synth.targets import usable
 
 if TYPE_CHECKING:
-    from humanise.synth.pipeline import SynthConfig
+    from humanise.synth.config import SynthConfig
+
+CRASH_ENV = "HUMANISE_SYNTH_CRASH_ONCE"
+
+
+def crash_once(scene_id: str, motion_id: str) -> None:
+    """Fault injection for the tests: with ``$HUMANISE_SYNTH_CRASH_ONCE`` set to
+    ``<scene_id>/<motion_id>:<marker file>``, the first worker to reach that pair dies
+    (a hard exit, as if killed) and leaves the marker, so the retry goes through."""
+    spec = os.environ.get(CRASH_ENV)
+    if not spec:
+        return
+    pair, _, marker = spec.partition(":")
+    if pair == f"{scene_id}/{motion_id}" and not os.path.exists(marker):
+        Path(marker).write_text("crashed")
+        os._exit(17)
+
 
 CHUNK = 48  # candidates evaluated at a time; the search stops once K are accepted
 
@@ -97,8 +114,6 @@ def run_pair(out: Path, scene_id: str, motion_id: str, config: SynthConfig,
     path = shard_path(out, scene_id, motion_id)
     if path.exists():  # (synthesize has verified it, or removed it when broken)
         return read_stats(path)
-    from humanise.synth.pipeline import crash_once
-
     crash_once(scene_id, motion_id)
     start = time.perf_counter()
     align = config.align

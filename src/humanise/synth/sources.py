@@ -25,6 +25,7 @@ from tqdm import tqdm
 from humanise.data.format import motion_path, prepared_path, scene_path
 from humanise.errors import UserError
 from humanise.scene import SCANNET_MESH
+from humanise.scene.specs import procedural_seeds
 from humanise.synth.actions import REGISTRY
 
 if TYPE_CHECKING:
@@ -36,8 +37,7 @@ log = logging.getLogger(__name__)
 
 SCENE_SUFFIXES = (".npz", ".glb", ".gltf", ".ply")
 MOTION_SUFFIXES = (".npz", ".bvh")
-_PROCEDURAL = re.compile(r"^procedural:(\d+)$")
-_PROCEDURAL_RANGE = re.compile(r"^procedural:(\d+)-(\d+)$")
+_FITTED = re.compile(r"^procedural:(\d+)$")  # motions: N fitted clips per action
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,14 +83,7 @@ def scene_items(source: str) -> list[Item]:
     rooms)."""
     from humanise.scene import ROOM_TYPES
 
-    match = _PROCEDURAL.match(source)
-    seeds: range | None = range(int(match.group(1))) if match else None
-    ranged = _PROCEDURAL_RANGE.match(source)
-    if ranged:
-        first, last = int(ranged.group(1)), int(ranged.group(2))
-        if last < first:
-            raise UserError(f"procedural:{first}-{last}: the last seed is before the first")
-        seeds = range(first, last + 1)
+    seeds = procedural_seeds(source)
     if seeds is not None:
         return [Item(f"proc{seed:04d}",
                      f"procedural:{seed}:{ROOM_TYPES[seed % len(ROOM_TYPES)]}")
@@ -101,7 +94,7 @@ def scene_items(source: str) -> list[Item]:
 def fitted_per_action(source: str) -> int | None:
     """N of ``procedural:N`` (clips fitted to each scene, ``humanise.synth.fitted``), else
     None (a folder of clips)."""
-    match = _PROCEDURAL.match(source)
+    match = _FITTED.match(source)
     return int(match.group(1)) if match else None
 
 

@@ -21,20 +21,22 @@ import numpy as np
 import torch
 from torch import nn
 
+from humanise.data import checkpoint
 from humanise.errors import UserError
 from humanise.io_utils import write_text_atomic
-from humanise.model.losses import cvae_loss
-from humanise.model.network import HumaniseCVAE
-from humanise.model.text_encoder import TextEncoder, TextFeatureCache
-from humanise.train import checkpoint, distributed
-from humanise.train.batches import (
+from humanise.model.batches import (
     Augment,
+    Batch,
     TokenCache,
     TrainingData,
     draw_augments,
     make_batch,
 )
-from humanise.train.config import TrainConfig
+from humanise.model.losses import cvae_loss
+from humanise.model.network import HumaniseCVAE
+from humanise.model.run_config import TrainConfig
+from humanise.model.text_encoder import TextEncoder, TextFeatureCache
+from humanise.train import distributed, optimizer_state
 from humanise.train.markers import markers_function
 
 log = logging.getLogger(__name__)
@@ -97,9 +99,14 @@ def _optimizer(model: HumaniseCVAE, config: TrainConfig) -> torch.optim.Optimize
 
 def _run_meta(config: TrainConfig, text: TextEncoder, state: State, kind: str,
               data: Path) -> dict[str, Any]:
+    """What a checkpoint's JSON says besides its tensors; ``body_backend`` (the dataset's
+    body model) tells the generator which body to pose its motions on."""
+    from humanise.data.format import read_manifest
+
+    backend = read_manifest(data).get("config", {}).get("backend", "anny")
     return {"kind": kind, "config": config.to_json(), "state": state.as_dict(),
             "text_encoder": {"name": text.name, "width": text.width},
-            "dataset": str(data)}
+            "dataset": str(data), "body_backend": backend}
 
 
 def _model_tensors(model: HumaniseCVAE) -> dict[str, torch.Tensor]:
@@ -141,7 +148,7 @@ def train(data: Path, out: Path, config: TrainConfig, *, resume: bool = False,
     if resume:
         tensors, meta = checkpoint.load(out / "last", kind="resume")
         model.load_state_dict({k[6:]: v for k, v in tensors.items() if k.startswith("model.")})
-        checkpoint.restore_optimizer(optimizer, tensors, meta["param_groups"])
+        optimizer_state.restore_optimizer(optimizer, tensors, meta["param_groups"])
         state = State(**meta["state"])
         if world.main:
             _forget_after(out / "metrics.jsonl", state.step)
@@ -156,7 +163,8 @@ def train(data: Path, out: Path, config: TrainConfig, *, resume: bool = False,
                    if frozen else None)
     val_tokens = (TokenCache(model.scene_encoder, val_data.scenes, bins, world.device)
                   if frozen else None)
-    markers = markers_function(model.representation, world.device)
+    markers = markers_function(model.representation, world.device,
+                               train_data.body_backend)
     net: nn.Module = model
     if world.size > 1:
         net = nn.parallel.DistributedDataParallel(
@@ -244,15 +252,15 @@ def train(data: Path, out: Path, config: TrainConfig, *, resume: bool = False,
             "rank": world.rank, "replicas_equal": equal}
 
 
-def _loss(net: nn.Module, model: HumaniseCVAE, batch: dict[str, Any], config: TrainConfig,
+def _loss(net: nn.Module, model: HumaniseCVAE, batch: Batch, config: TrainConfig,
           markers, sample_posterior: bool = True) -> dict[str, torch.Tensor]:
-    out = net(batch["scene"], batch["words"], batch["word_mask"], batch["betas"],
-              batch["motion"], batch["mask"], batch["target_id"], batch["target_centre"],
-              sample_posterior=sample_posterior, action=batch["action"])
-    return cvae_loss(model, out, motion=batch["motion"], mask=batch["mask"],
-                     betas=batch["betas"], rest_pelvis=batch["rest_pelvis"],
-                     target_id=batch["target_id"], target_centre=batch["target_centre"],
-                     action=batch["action"], weights=config.loss, markers=markers)
+    out = net(batch.scene, batch.words, batch.word_mask, batch.betas,
+              batch.motion, batch.mask, batch.target_id, batch.target_centre,
+              sample_posterior=sample_posterior, action=batch.action)
+    return cvae_loss(model, out, motion=batch.motion, mask=batch.mask,
+                     betas=batch.betas, rest_pelvis=batch.rest_pelvis,
+                     target_id=batch.target_id, target_centre=batch.target_centre,
+                     action=batch.action, weights=config.loss, markers=markers)
 
 
 @torch.no_grad()
@@ -313,7 +321,7 @@ def _save_model(out, model, config, text, state, data, world, val_terms) -> None
 def _save_last(out, model, optimizer, config, text, state, data, world) -> None:
     if not world.main:
         return
-    tensors, groups = checkpoint.optimizer_tensors(optimizer)
+    tensors, groups = optimizer_state.optimizer_tensors(optimizer)
     meta = _run_meta(config, text, state, "resume", data)
     meta["param_groups"] = groups
     checkpoint.save(out / "last", {**_model_tensors(model), **tensors}, meta)

@@ -20,7 +20,7 @@ from humanise.model.config import (
     SceneEncoderConfig,
     from_dict,
 )
-from humanise.train.config import DataConfig, OptimConfig, TrainConfig
+from humanise.model.run_config import DataConfig, OptimConfig, TrainConfig
 
 replace = dataclasses.replace
 

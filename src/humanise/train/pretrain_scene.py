@@ -48,6 +48,7 @@ from humanise.model.scene_encoder import build_scene_encoder, check_config
 from humanise.model.scene_encoder.segmentation import NUM_CLASSES, SegmentationHead
 from humanise.model.scene_points import ScenePoints, sample_scene_points
 from humanise.scene.types import Scene
+from humanise.versioned import read_versioned
 
 log = logging.getLogger(__name__)
 
@@ -305,16 +306,7 @@ def load_pretrained(path: Path, cfg: SceneEncoderConfig) -> dict[str, Tensor]:
     if not meta_path.is_file():
         raise UserError(f"no {META_FILE}: not a scene encoder written by humanise "
                         "pretrain-scene", folder)
-    try:
-        meta = json.loads(meta_path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise UserError(f"unreadable scene encoder description ({error})", meta_path) from None
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise UserError(f"not a scene encoder description (format is not {FORMAT!r})",
-                        meta_path)
-    if meta.get("version") != VERSION:
-        raise UserError(f"scene encoder version {meta.get('version')!r}; this humanise reads "
-                        f"version {VERSION}", meta_path)
+    meta = read_versioned(meta_path, FORMAT, VERSION, "scene encoder description")
     stored = meta.get("scene")
     if not isinstance(stored, dict):
         raise UserError("no 'scene' config", meta_path)

@@ -31,7 +31,7 @@ from humanise.scene.types import Scene, SceneObject
 from humanise.viz import colors as palette
 from humanise.viz.browse import ALL, DatasetBrowser
 from humanise.viz.opening import display_subset, opening_view
-from humanise.viz.viewer import Highlight, ViewerApp
+from humanise.viz.viewer import Highlight, Panel, ViewerApp
 
 OWN_COLORS = "own colours"
 CLASS_COLORS = "by class"
@@ -500,3 +500,22 @@ class DatasetPanel:
         app.set_caption(_caption(record, self.browser))
         self.status.content = (f"{self.browser.position + 1} / {len(self.browser)} "
                                f"(of {len(self.browser.dataset)})")
+
+
+def default_panels(browser: Any = None, extra_motions: Sequence[tuple[str, Motion]] = (),
+                   start: str | None = None, generator: Any = None,
+                   refine: bool = True) -> list[Panel]:
+    """The standard panels: scene, highlights, caption, timeline; dataset browsing when
+    ``browser`` (a ``humanise.viz.browse.DatasetBrowser``) is given, starting at sample
+    ``start`` (default: the first), with ``extra_motions`` shown beside every sample; and
+    generation from a sentence when ``generator`` (``humanise.model.generator.Generator``
+    or anything with its ``generate``) is given, with ``extra_motions`` shown beside the
+    generated ones (refined after decoding unless ``refine`` is False)."""
+    result: list[Panel] = [ScenePanel(), HighlightPanel(), CaptionPanel(), TimelinePanel()]
+    if browser is not None:
+        result.append(DatasetPanel(browser, extra_motions=extra_motions, start=start))
+    if generator is not None:
+        from humanise.viz.generate_panel import GeneratePanel
+
+        result.append(GeneratePanel(generator, extra_motions=extra_motions, refine=refine))
+    return result

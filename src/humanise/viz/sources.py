@@ -1,4 +1,5 @@
-"""Inputs of the viewer and the renders: scene specs, motion files, per-point weights.
+"""Inputs of the viewer and the renders: motion files and per-point weights (scene specs:
+``humanise.scene.specs``).
 
 Each reader raises ``UserError`` (one line naming the file and the problem) for bad input.
 """
@@ -13,32 +14,6 @@ from jaxtyping import Float
 from humanise.errors import UserError
 from humanise.io_utils import read_npy, read_npz
 from humanise.motion.types import Motion
-from humanise.scene.types import Scene
-
-PROCEDURAL_PREFIX = "procedural:"
-
-
-def load_scene_spec(spec: str | Path, points_per_m2: float | None = None) -> Scene:
-    """A scene from a path (ScanNet folder, .glb/.gltf, .npz) or ``procedural:SEED``.
-
-    ``points_per_m2`` sets the sampling density of a procedural scene (default: the
-    generator's own).
-    """
-    text = str(spec)
-    if text.startswith(PROCEDURAL_PREFIX):
-        from humanise.scene import procedural
-
-        seed_text = text[len(PROCEDURAL_PREFIX):]
-        if not seed_text.isdigit():
-            raise UserError(f"bad scene {text!r}: expected procedural:SEED with a seed of 0 "
-                            "or more")
-        seed = int(seed_text)
-        if points_per_m2 is None:
-            return procedural(seed)
-        return procedural(seed, points_per_m2=points_per_m2)
-    from humanise.scene import load
-
-    return load(Path(text))
 
 
 def load_motion_files(paths: list[Path]) -> list[tuple[str, Motion]]:

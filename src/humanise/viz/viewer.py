@@ -290,28 +290,5 @@ def make_server(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,
     return server
 
 
-def default_panels(browser: Any = None, extra_motions: Sequence[tuple[str, Motion]] = (),
-                   start: str | None = None, generator: Any = None,
-                   refine: bool = True) -> list[Panel]:
-    """The standard panels: scene, highlights, caption, timeline; dataset browsing when
-    ``browser`` (a ``humanise.viz.browse.DatasetBrowser``) is given, starting at sample
-    ``start`` (default: the first), with ``extra_motions`` shown beside every sample; and
-    generation from a sentence when ``generator`` (``humanise.model.generator.Generator``
-    or anything with its ``generate``) is given, with ``extra_motions`` shown beside the
-    generated ones (refined after decoding unless ``refine`` is False)."""
-    from humanise.viz import panels
-
-    result: list[Panel] = [panels.ScenePanel(), panels.HighlightPanel(),
-                           panels.CaptionPanel(), panels.TimelinePanel()]
-    if browser is not None:
-        result.append(panels.DatasetPanel(browser, extra_motions=extra_motions,
-                                           start=start))
-    if generator is not None:
-        from humanise.viz.generate_panel import GeneratePanel
-
-        result.append(GeneratePanel(generator, extra_motions=extra_motions, refine=refine))
-    return result
-
-
 def url(server: viser.ViserServer) -> str:
     return f"http://{server.get_host()}:{server.get_port()}"

@@ -15,31 +15,12 @@ networks are deterministic: their farthest point sampling starts at index 0.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-from jaxtyping import Float, Int
-from torch import Tensor, nn
+from torch import nn
 
 from humanise.model.config import SceneEncoderConfig
+from humanise.model.scene_encoder.tokens import SceneTokens
 
-
-@dataclass
-class SceneTokens:
-    """The output of a scene encoder.
-
-    Attributes:
-        tokens: ``[B, S, D]`` features of the scene tokens (the last stage's output).
-        xyz: ``[B, S, 3]`` their positions, a subset of the input points.
-        index: ``[B, S]`` int64 index of each token's position in the input points (read a
-            token's instance id or class through it).
-        levels: per stage ``(xyz [B, N_l, 3], feats [B, N_l, C_l])``, finest first; the last
-            one is ``(xyz, tokens)``. A segmentation decoder climbs back up through them.
-    """
-
-    tokens: Float[Tensor, "B S D"]
-    xyz: Float[Tensor, "B S 3"]
-    index: Int[Tensor, "B S"]
-    levels: list[tuple[Tensor, Tensor]]
+__all__ = ["SceneTokens", "build_scene_encoder", "check_config"]
 
 
 def build_scene_encoder(cfg: SceneEncoderConfig) -> nn.Module:

@@ -24,8 +24,8 @@ from jaxtyping import Float, Int
 from torch import Tensor, nn
 
 from humanise.model.config import SceneEncoderConfig
-from humanise.model.scene_encoder import SceneTokens
 from humanise.model.scene_encoder.ops import farthest_point_sample, gather_points, knn
+from humanise.model.scene_encoder.tokens import SceneTokens
 from humanise.model.scene_points import feature_count
 
 GROUPS = 8

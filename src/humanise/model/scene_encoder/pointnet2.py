@@ -14,9 +14,9 @@ from jaxtyping import Float
 from torch import Tensor, nn
 
 from humanise.model.config import SceneEncoderConfig
-from humanise.model.scene_encoder import SceneTokens
 from humanise.model.scene_encoder.ops import farthest_point_sample, gather_points, knn
 from humanise.model.scene_encoder.point_transformer import group, linear_bn_relu, run_stages
+from humanise.model.scene_encoder.tokens import SceneTokens
 from humanise.model.scene_points import feature_count
 
 MLP_LAYERS = 3

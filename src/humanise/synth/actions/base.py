@@ -20,8 +20,7 @@ from humanise.scene.types import Scene, SceneObject
 from humanise.synth.sweep import place
 
 if TYPE_CHECKING:
-    from humanise.synth.align import AlignConfig, Candidates, PreparedScene
-    from humanise.synth.prepared import PreparedMotion
+    from humanise.synth.placement import AlignConfig, Candidates, PreparedMotion, PreparedScene
 
 Contact = Literal["seat", "surface", "none"]
 # structure and clutter a person does not use or walk "to"

@@ -21,8 +21,7 @@ from humanise.synth.actions.base import (
 from humanise.synth.sweep import place
 
 if TYPE_CHECKING:
-    from humanise.synth.align import AlignConfig, Candidates, PreparedScene
-    from humanise.synth.prepared import PreparedMotion
+    from humanise.synth.placement import AlignConfig, Candidates, PreparedMotion, PreparedScene
 
 BEDS = frozenset({"bed", "sofa", "couch"})
 _BED_CLASSES = classes("sofa", "bed")

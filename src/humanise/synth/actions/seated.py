@@ -20,8 +20,7 @@ from humanise.synth.actions.base import (
 )
 
 if TYPE_CHECKING:
-    from humanise.synth.align import AlignConfig, Candidates, PreparedScene
-    from humanise.synth.prepared import PreparedMotion
+    from humanise.synth.placement import AlignConfig, Candidates, PreparedMotion, PreparedScene
 
 SEATS = frozenset({"chair", "armchair", "sofa", "couch", "bed", "toilet", "stool", "bench",
                    "office chair", "ottoman"})

@@ -18,8 +18,7 @@ from humanise.synth.actions.base import (
 )
 
 if TYPE_CHECKING:
-    from humanise.synth.align import AlignConfig, Candidates, PreparedScene
-    from humanise.synth.prepared import PreparedMotion
+    from humanise.synth.placement import AlignConfig, Candidates, PreparedMotion, PreparedScene
 
 _STRUCTURE = classes("wall", "floor", "ceiling")
 STEPS = (4, 5, 6)  # (more would pass the 4 s clip limit for slow walks)

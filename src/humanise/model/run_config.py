@@ -6,7 +6,9 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Literal
 
+from humanise.errors import UserError
 from humanise.model.config import LossConfig, ModelConfig, as_dict, from_dict
+from humanise.versioned import check_versioned, versioned
 
 CONFIG_FORMAT = "humanise.train_config"
 CONFIG_VERSION = 1
@@ -67,15 +69,14 @@ class TrainConfig:
     """Where to train."""
 
     def to_json(self) -> dict[str, Any]:
-        return {"format": CONFIG_FORMAT, "version": CONFIG_VERSION, **as_dict(self)}
+        return versioned(CONFIG_FORMAT, CONFIG_VERSION, as_dict(self))
 
     @classmethod
     def from_json(cls, values: dict[str, Any]) -> TrainConfig:
         """Raises ``ValueError`` for another format or version, or unknown fields."""
-        if values.get("format") != CONFIG_FORMAT:
-            raise ValueError("not a humanise training config")
-        if values.get("version") != CONFIG_VERSION:
-            raise ValueError(f"training config version {values.get('version')!r}; this "
-                             f"humanise reads version {CONFIG_VERSION}")
+        try:
+            check_versioned(values, CONFIG_FORMAT, CONFIG_VERSION, "humanise training config")
+        except UserError as err:
+            raise ValueError(err.message) from None
         body = {k: v for k, v in values.items() if k not in ("format", "version")}
         return from_dict(cls, body)

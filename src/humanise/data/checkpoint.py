@@ -16,12 +16,12 @@ import json
 from pathlib import Path
 from typing import Any
 
-import torch
 from torch import Tensor
 
 from humanise.data.format import checksum
 from humanise.errors import UserError
 from humanise.io_utils import atomic_path, write_text_atomic
+from humanise.versioned import read_versioned, versioned
 
 FORMAT = "humanise.checkpoint"
 VERSION = 1
@@ -35,7 +35,7 @@ def save(stem: Path, tensors: dict[str, Tensor], meta: dict[str, Any]) -> None:
     contiguous = {k: v.detach().contiguous().cpu() for k, v in tensors.items()}
     with atomic_path(weights) as tmp:
         save_file(contiguous, str(tmp))
-    body = {"format": FORMAT, "version": VERSION, **meta, "weights_crc32": checksum(weights)}
+    body = versioned(FORMAT, VERSION, {**meta, "weights_crc32": checksum(weights)})
     write_text_atomic(stem.with_suffix(".json"), json.dumps(body, indent=1, sort_keys=True))
 
 
@@ -51,15 +51,7 @@ def load(stem: Path, kind: str | None = None) -> tuple[dict[str, Tensor], dict[s
         raise UserError("no checkpoint here (missing JSON)", meta_path)
     if not weights.is_file():
         raise UserError("checkpoint weights are missing", weights)
-    try:
-        meta = json.loads(meta_path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as err:
-        raise UserError(f"unreadable checkpoint JSON ({err})", meta_path) from None
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise UserError("not a humanise checkpoint", meta_path)
-    if meta.get("version") != VERSION:
-        raise UserError(f"checkpoint version {meta.get('version')!r}; this humanise reads "
-                        f"version {VERSION}", meta_path)
+    meta = read_versioned(meta_path, FORMAT, VERSION, "humanise checkpoint")
     if kind is not None and meta.get("kind") != kind:
         raise UserError(f"a {meta.get('kind')!r} checkpoint, expected {kind!r}", meta_path)
     if checksum(weights) != meta.get("weights_crc32"):
@@ -69,22 +61,3 @@ def load(stem: Path, kind: str | None = None) -> tuple[dict[str, Tensor], dict[s
         return load_file(str(weights)), meta
     except (SafetensorError, OSError) as err:
         raise UserError(f"unreadable safetensors ({err})", weights) from None
-
-
-def optimizer_tensors(optimizer: torch.optim.Optimizer) -> tuple[dict[str, Tensor], list]:
-    """Adam's per-parameter state as named tensors, and its param groups as JSON."""
-    state = optimizer.state_dict()
-    tensors = {f"optim.{index}.{name}": (value if isinstance(value, Tensor)
-                                         else torch.tensor(value))
-               for index, entries in state["state"].items() for name, value in entries.items()}
-    return tensors, state["param_groups"]
-
-
-def restore_optimizer(optimizer: torch.optim.Optimizer, tensors: dict[str, Tensor],
-                      groups: list) -> None:
-    state: dict[int, dict[str, Tensor]] = {}
-    for key, value in tensors.items():
-        if key.startswith("optim."):
-            _, index, name = key.split(".", 2)
-            state.setdefault(int(index), {})[name] = value
-    optimizer.load_state_dict({"state": state, "param_groups": groups})

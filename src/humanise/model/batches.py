@@ -66,6 +66,8 @@ class TrainingData:
     scenes: list[ModelScene]
     clips: list[Clip]
     objects: list[ObjectTable] | None = None
+    body_backend: str = "anny"
+    """The body model the dataset's motions are posed on (its manifest says)."""
     """Each scene's groundable objects (object-grounded models only)."""
 
     @property
@@ -75,11 +77,13 @@ class TrainingData:
 
     @classmethod
     def load(cls, root: Path, split: str, config: ModelConfig, seed: int,
-             body_backend: str = "anny", paraphrases: int = 0) -> TrainingData:
+             body_backend: str | None = None, paraphrases: int = 0) -> TrainingData:
         from humanise import body
         from humanise.data import open_dataset
 
         dataset = open_dataset(root)
+        if body_backend is None:
+            body_backend = str(dataset.manifest.get("config", {}).get("backend", "anny"))
         wanted = [i for i, r in enumerate(dataset.metadata())
                   if r["split"] == split and r["action"] in config.actions]
         scenes: list[ModelScene] = []
@@ -120,7 +124,7 @@ class TrainingData:
                 target_centre=model_scene.to_model(target.center).astype(np.float32),
                 variants=_variants(record, [o.label for o in scene.objects], seed,
                                    paraphrases)))
-        return cls(scenes, clips, tables if grounds_objects(config) else None)
+        return cls(scenes, clips, tables if grounds_objects(config) else None, body_backend)
 
 
 def grounds_objects(config: ModelConfig) -> bool:
@@ -205,10 +209,35 @@ def scene_tensors(scene: ModelScene, yaw_bin: int, yaw_bins: int,
     return xyz, torch.as_tensor(scene.features, device=device)
 
 
+@dataclass
+class Batch:
+    """Clips padded to one length, in their (augmented) scenes' model frames: the inputs of
+    ``HumaniseCVAE.forward`` and the targets of ``cvae_loss``."""
+
+    scene: SceneInput
+    words: Float[Tensor, "B W E"]
+    word_mask: Tensor
+    """``[B, W]`` bool: real words (not padding)."""
+    betas: Float[Tensor, "B S"]
+    motion: Float[Tensor, "B T D"]
+    """The motion representation (``MotionRepresentation.encode``)."""
+    mask: Tensor
+    """``[B, T]`` bool: real frames (not padding)."""
+    rest_pelvis: Float[Tensor, "B 3"]
+    target_id: Tensor
+    """``[B]`` int64: the target's instance id."""
+    target_centre: Float[Tensor, "B 3"]
+    action: Tensor
+    """``[B]`` int64: the action's index in ``ModelConfig.actions``."""
+
+    def __len__(self) -> int:
+        return len(self.betas)
+
+
 def make_batch(data: TrainingData, indices: list[int], augments: list[Augment],
                yaw_bins: int, representation: MotionRepresentation, texts: TextFeatureCache,
-               tokens: TokenCache | None, device: torch.device) -> dict[str, Any]:
-    """The inputs of ``HumaniseCVAE.forward`` and ``cvae_loss`` for clips ``indices``."""
+               tokens: TokenCache | None, device: torch.device) -> Batch:
+    """The ``Batch`` of clips ``indices`` with each one's augmentation."""
     clips = [data.clips[i] for i in indices]
     frames = max(len(c.pelvis) for c in clips)
     batch = len(clips)
@@ -256,14 +285,14 @@ def make_batch(data: TrainingData, indices: list[int], augments: list[Augment],
         scene_input.token_index = torch.stack([c[2] for c in cached]).to(device)
     words, word_mask = texts.batch([c.sentence(a.variant) for c, a in zip(clips, augments,
                                                                           strict=True)])
-    return {
-        "scene": scene_input,
-        "words": words.to(device), "word_mask": word_mask.to(device),
-        "betas": torch.as_tensor(np.stack([c.betas for c in clips])).to(device),
-        "motion": representation.encode(pelvis_t, rotations).to(device),
-        "mask": torch.as_tensor(mask).to(device),
-        "rest_pelvis": torch.as_tensor(np.stack([c.rest_pelvis for c in clips])).to(device),
-        "target_id": torch.as_tensor([c.target_id for c in clips]).to(device),
-        "target_centre": centre.to(device),
-        "action": torch.as_tensor([c.action for c in clips]).to(device),
-    }
+    return Batch(
+        scene=scene_input,
+        words=words.to(device), word_mask=word_mask.to(device),
+        betas=torch.as_tensor(np.stack([c.betas for c in clips])).to(device),
+        motion=representation.encode(pelvis_t, rotations).to(device),
+        mask=torch.as_tensor(mask).to(device),
+        rest_pelvis=torch.as_tensor(np.stack([c.rest_pelvis for c in clips])).to(device),
+        target_id=torch.as_tensor([c.target_id for c in clips]).to(device),
+        target_centre=centre.to(device),
+        action=torch.as_tensor([c.action for c in clips]).to(device),
+    )
