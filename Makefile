@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 export HF_HUB_OFFLINE := 1
 
-.PHONY: install install-test install-browser demo test lint bench check-fresh clean
+.PHONY: install install-test install-browser install-blender demo test lint bench check-fresh check-wheel clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -15,7 +15,7 @@ $(BIN)/python:
 # every other package (the lint and type-check tools included) to the versions CI was
 # checked with, so a new machine does not pick up a newer ruff or mypy with new rules.
 $(VENV)/.installed: pyproject.toml constraints.txt | $(BIN)/python
-	$(BIN)/pip install -q -c constraints.txt -e .
+	$(BIN)/pip install -q -c constraints.txt -e '.[all]'
 	touch $@
 
 $(VENV)/.installed-test: $(VENV)/.installed
@@ -36,8 +36,16 @@ install-browser:
 	  command -v chromium >/dev/null 2>&1 || \
 	    echo "chromium not installed: the viewer's browser test will be skipped"; }
 
+# Real Blender for the export test: bpy from PyPI (5.0.1, Python 3.11 only, about 370 MB) in
+# its own venv, never a dependency of humanise; the test skips, saying so, without it.
+install-blender:
+	@test -x .venv-blender/bin/python && .venv-blender/bin/python -c "import bpy" 2>/dev/null || { \
+	  rm -rf .venv-blender && $(PYTHON) -m venv .venv-blender && \
+	  .venv-blender/bin/pip install -q -c constraints-blender.txt bpy==5.0.1 || { \
+	    rm -rf .venv-blender; echo "bpy not installed: the Blender export test will be skipped"; }; }
+
 install: $(VENV)/.installed
-install-test: $(VENV)/.installed-test install-browser
+install-test: $(VENV)/.installed-test install-browser install-blender
 
 # The quick demo (about a minute on 2 cores): the shipped model generates, renders and is
 # evaluated on a small test set, all into out/demo; `make demo DEMO_ARGS=--full` runs the
@@ -69,5 +77,16 @@ check-fresh:
 	PIP_NO_CACHE_DIR=1 RUFF_NO_CACHE=true MYPY_CACHE_DIR=/tmp/humanise-fresh-mypy \
 	  $(MAKE) test VENV=$(FRESH) PYTEST_ADDOPTS="-p no:cacheprovider"
 
+# A plain (non-editable) core install, as a user gets it: the wheel into a new venv without
+# extras, `humanise generate` from another folder (the shipped checkpoint is package data),
+# and `humanise view` refusing in one line that names its extra. CI runs it after the suite.
+WHEEL_VENV := .venv-wheel
+check-wheel: install
+	rm -rf $(WHEEL_VENV) build/wheel
+	$(BIN)/pip wheel -q --no-deps --no-build-isolation -w build/wheel .
+	$(PYTHON) -m venv $(WHEEL_VENV)
+	$(WHEEL_VENV)/bin/pip install -q -c constraints.txt build/wheel/humanise-*.whl
+	$(PYTHON) .ci/check_wheel.py $(WHEEL_VENV)/bin/humanise
+
 clean:
-	rm -rf $(VENV) .venv-fresh .pytest_cache .ruff_cache .mypy_cache
+	rm -rf $(VENV) .venv-fresh .venv-blender .venv-wheel build .pytest_cache .ruff_cache .mypy_cache

@@ -123,10 +123,8 @@ def measure(data: Path, split: str, count: int, checkpoint: Path | None) -> dict
         with timer("success_10_samples_ms"):
             [test(joints[i, a, 0], judged[i].global_orient[a], meshes[i], bodies.faces,
                   bodies.around) for i in range(len(judged))]
-        record = {"target_object_id": case.target.id, "motion": judged[1],
-                  "anchor_frame": a, "T_scene_motion": np.eye(4)}
         with timer("plausibility_1_sample_ms"):
-            sample_quality(record, case.scene, bodies.model, tree,
+            sample_quality(judged[1], case.target.id, a, 0.0, case.scene, bodies.model, tree,
                            bodies.clip_meshes([judged[1]])[0], runner.FRAME_STEP)
         if recognizer is not None:
             with timer("recognise_10_samples_ms"):

@@ -102,7 +102,7 @@ def yield_figures(out: Path) -> dict:
 
     dataset = open_dataset(out)
     yields = dataset_yield(dataset.manifest, pair_stats(dataset))
-    counts = Counter(r["action"] for r in dataset.metadata())
+    counts = Counter(r.action for r in dataset.metadata())
     return {"usable_pairs_with_a_sample": {a: round(v["share"] or 0.0, 3)
                                            for a, v in yields.items()},
             "share_of_dataset": {a: round(n / max(len(dataset), 1), 3)
@@ -137,7 +137,7 @@ def training_size(scenes: int, per_action: int, per_pair: int, workers: int) -> 
                 "room_types": dict(rooms),
                 "furniture_per_room": {"min": min(furniture), "max": max(furniture),
                                        "mean": round(float(np.mean(furniture)), 2)},
-                "relations": dict(Counter(str(m["relation"]) for m in meta)),
+                "relations": dict(Counter(str(m.relation) for m in meta)),
                 **yield_figures(out)}
 
 

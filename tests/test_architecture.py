@@ -14,8 +14,8 @@ PACKAGE = Path(humanise.__file__).parent
 
 # low to high; modules of one rank are peers and must not import each other
 LAYERS: list[set[str]] = [
-    {"errors"}, {"io_utils", "cache", "version", "versioned"},
-    {"geometry"}, {"body"}, {"scene", "motion"}, {"data"}, {"synth"}, {"model"},
+    {"errors"}, {"io_utils", "cache", "version", "versioned", "extras"},
+    {"geometry"}, {"body"}, {"scene", "motion"}, {"data", "export"}, {"synth"}, {"model"},
     {"train", "eval"}, {"viz"}, {"demo"}, {"cli"}, {"__main__", ""},
 ]
 RANK = {layer: rank for rank, layers in enumerate(LAYERS) for layer in layers}

@@ -52,4 +52,4 @@ def test_open_dataset(tiny_dataset):
     dataset = humanise.open_dataset(tiny_dataset)
     assert len(dataset) > 0
     record = dataset[0]
-    assert isinstance(record["motion"], humanise.Motion) and record["text"]
+    assert isinstance(record.motion, humanise.Motion) and record.text

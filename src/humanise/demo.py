@@ -446,7 +446,7 @@ def _quick_eval(context: dict[str, Any], stages: Stages) -> dict[str, Any]:
 def _split_counts(data: Path) -> Counter[str]:
     from humanise.data import open_dataset
 
-    return Counter(record["split"] for record in open_dataset(data).metadata())
+    return Counter(record.split for record in open_dataset(data).metadata())
 
 
 def _evaluate(context: dict[str, Any], runs: list[Path], recognizer: Path, data: Path,
@@ -560,7 +560,7 @@ def _full_pipeline(context: dict[str, Any], stages: Stages
         config = dataclasses.replace(base, optim=optim,
                                      model=dataclasses.replace(base.model, scene=scene_cfg))
         return train(data, run_dir, config, resume=(run_dir / "last.json").is_file(),
-                     progress=bars)
+                     progress=bars).as_dict()
 
     def recognise() -> dict[str, Any]:
         return train_recognizer(data, run_dir, epochs=sizes.recognizer_epochs, progress=bars)

@@ -21,8 +21,8 @@ def test_synth_then_report(tmp_path):
     per_target: dict[tuple[str, str, int], int] = {}
     for record in dataset.metadata():
         # a fitted clip is aligned with the targets it was made for, up to 2 samples each
-        assert record["target_object_id"] in pairs[record["scene_id"]][record["source_motion_id"]]
-        key = (record["scene_id"], record["source_motion_id"], record["target_object_id"])
+        assert record.target_object_id in pairs[record.scene_id][record.source_motion_id]
+        key = (record.scene_id, record.source_motion_id, record.target_object_id)
         per_target[key] = per_target.get(key, 0) + 1
     assert max(per_target.values()) <= 2
     report = run("data", "report", str(out), "--json")

@@ -37,8 +37,8 @@ def test_eval_writes_table_2_for_two_runs(scored_run, tiny_dataset, tmp_path, ca
     assert table in printed
     from humanise.data import open_dataset
 
-    test_ids = [m["sample_id"] for m in open_dataset(tiny_dataset).metadata()
-                if m["split"] == "test"]
+    test_ids = [m.sample_id for m in open_dataset(tiny_dataset).metadata()
+                if m.split == "test"]
     assert report["cases"] == len(test_ids) > 0
     assert [m["name"] for m in report["models"]] == ["run", "run-2"]
     first, second = report["models"]
@@ -86,8 +86,8 @@ def test_cases_file_in_an_unseen_scene(scored_run, tiny_dataset, tmp_path):
 
     dataset = open_dataset(tiny_dataset)
     record = dataset.metadata()[0]
-    scene = dataset.scene(record["scene_id"])
-    target = scene.object(record["target_object_id"])
+    scene = dataset.scene(record.scene_id)
+    target = scene.object(record.target_object_id)
     cases = tmp_path / "cases.json"
     cases.write_text(json.dumps({
         "format": "humanise.eval_cases", "version": 1, "frames": 30,

@@ -254,10 +254,10 @@ def test_train_recognizer_end_to_end(tiny_dataset, tmp_path, capsys):
     # the saved recogniser, on the val clips read by the library, scores what training did
     from humanise.data import open_dataset
 
-    val = [r for r in open_dataset(tiny_dataset) if r["split"] == "val"]
-    labels, _ = Recognizer.load(run).predict([r["motion"] for r in val],
-                                             [r["T_scene_motion"][2, 3] for r in val])
-    accuracy = np.mean([label == r["action"] for label, r in zip(labels, val, strict=True)])
+    val = [r for r in open_dataset(tiny_dataset) if r.split == "val"]
+    labels, _ = Recognizer.load(run).predict([r.motion for r in val],
+                                             [r.T_scene_motion[2, 3] for r in val])
+    accuracy = np.mean([label == r.action for label, r in zip(labels, val, strict=True)])
     assert round(float(accuracy), 4) == meta["val"]["accuracy"]
     assert summary["clips"]["val"] == len(val)
 
@@ -273,7 +273,7 @@ def test_a_train_split_without_every_action_is_refused(tiny_dataset, tmp_path, c
     else:  # train on the one room with the fewest actions
         actions: dict[str, set[str]] = {}
         for record in open_dataset(data).metadata():
-            actions.setdefault(record["scene_id"], set()).add(record["action"])
+            actions.setdefault(record.scene_id, set()).add(record.action)
         scene = min(actions, key=lambda s: (len(actions[s]), s))
         missing = [a for a in ACTIONS if a not in actions[scene]]
         assert missing, "every room of the tiny dataset has every action"

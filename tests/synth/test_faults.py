@@ -29,7 +29,7 @@ def small(tmp_path_factory):
 
 
 def _records(root):
-    return [(r["sample_id"], r["text"], r["motion"].trans.tobytes()) for r in open_dataset(root)]
+    return [(r.sample_id, r.text, r.motion.trans.tobytes()) for r in open_dataset(root)]
 
 
 def test_a_broken_shard_is_named_then_rewritten(small, tmp_path):
@@ -42,7 +42,7 @@ def test_a_broken_shard_is_named_then_rewritten(small, tmp_path):
     truncated = sorted((copy / "shards").rglob("*.npz"))[1]
     truncated.write_bytes(truncated.read_bytes()[:100])
     with pytest.raises(UserError, match="broken shard") as err:
-        [r["motion"] for r in open_dataset(copy)]
+        [r.motion for r in open_dataset(copy)]
     assert "\n" not in str(err.value) and ".npz" in str(err.value)
     synthesize(CONFIG, copy, progress=False)  # the same command repairs it
     assert _records(copy) == _records(small)

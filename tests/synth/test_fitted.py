@@ -88,7 +88,7 @@ def test_most_usable_targets_give_a_sample_and_every_action_is_there(embedded):
 
     yields = dataset_yield(embedded.manifest, pair_stats(embedded))
     assert yields["all"]["share"] >= 0.6, yields
-    counts = Counter(r["action"] for r in embedded.metadata())
+    counts = Counter(r.action for r in embedded.metadata())
     # (with N = 1 every walk target still gets a clip: the action balance comes with larger
     # N, see benchmarks/synthesis.py)
     assert set(counts) == {"walk", "sit", "stand_up", "lie_down"}
@@ -98,11 +98,11 @@ def test_no_joint_comes_within_2_cm_of_another_object(embedded, anny_model):
     """Checked with a k-d tree of its own over the scene points, not with the capsules."""
     worst = np.inf
     for record in embedded:
-        scene = embedded.scene(record["scene_id"])
-        target = scene.object(record["target_object_id"])
+        scene = embedded.scene(record.scene_id)
+        target = scene.object(record.target_object_id)
         group = [target.id, *resting_on(scene, target)]
         others = (scene.semantic_ids != FLOOR) & ~np.isin(scene.instance_ids, group)
-        joints = pose(record["motion"], anny_model, "markers").joints
+        joints = pose(record.motion, anny_model, "markers").joints
         worst = min(worst, float(cKDTree(scene.points[others]).query(
             joints.reshape(-1, 3))[0].min()))
     assert worst >= 0.02

@@ -3,6 +3,7 @@ resume after a kill, bad inputs, the QA report, the real CMU walk in the real li
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import shutil
@@ -60,20 +61,21 @@ def test_records_have_the_documented_keys_and_scene_splits(reference):
     splits = dataset.manifest["splits"]
     assert sorted(set(splits.values())) == ["test", "train", "val"]  # 3 scenes: one each
     for record in dataset:
-        assert set(record) >= KEYS and isinstance(record["motion"], Motion)
-        assert record["split"] == splits[record["scene_id"]]
-        assert record["action"] in ("walk", "sit", "stand_up", "lie_down")
-        assert record["target_label"] in record["text"]
-        scene = dataset.scene(record["scene_id"])
-        assert scene.object(record["target_object_id"]).label == record["target_label"]
+        assert {f.name for f in dataclasses.fields(record)} >= KEYS
+        assert isinstance(record.motion, Motion)
+        assert record.split == splits[record.scene_id]
+        assert record.action in ("walk", "sit", "stand_up", "lie_down")
+        assert record.target_label in record.text
+        scene = dataset.scene(record.scene_id)
+        assert scene.object(record.target_object_id).label == record.target_label
         # the record's motion is the source clip moved by T_scene_motion
-        source = load_motion(out / "motions" / f"{record['source_motion_id']}.npz")
+        source = load_motion(out / "motions" / f"{record.source_motion_id}.npz")
         from humanise import body
         from humanise.motion.measures import rest_pelvis
 
-        moved = source.transformed(record["T_scene_motion"],
+        moved = source.transformed(record.T_scene_motion,
                                    rest_pelvis(body.load("anny"), source.betas))
-        np.testing.assert_allclose(moved.trans, record["motion"].trans, atol=1e-5)
+        np.testing.assert_allclose(moved.trans, record.motion.trans, atol=1e-5)
     assert set(dataset.manifest["config"]) >= {"seed", "per_pair", "align", "scenes"}
 
 

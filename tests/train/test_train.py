@@ -179,9 +179,8 @@ def test_a_second_run_into_a_used_folder_is_refused(trained, tiny_dataset, capsy
 
 
 def test_the_cosine_schedule_decays_to_zero_and_constant_stays():
-    from humanise.train.loop import learning_rate_factor
+    from humanise.model.training_steps import SCHEDULES
 
-    cosine = presets.override(presets.get("tiny"), ["optim.schedule=cosine"])
-    assert [learning_rate_factor(cosine, s, 10) for s in (0, 5, 10)] == pytest.approx(
-        [1.0, 0.5, 0.0])
-    assert learning_rate_factor(presets.get("tiny"), 7, 10) == 1.0
+    assert [SCHEDULES["cosine"](s, 10) for s in (0, 5, 10, 12)] == pytest.approx(
+        [1.0, 0.5, 0.0, 0.0])
+    assert SCHEDULES[presets.get("tiny").optim.schedule](7, 10) == 1.0

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from humanise.viz.browse import ALL, RECORD_KEYS, DatasetBrowser, DatasetLike
+from humanise.data.dataset import Record
+from humanise.viz.browse import ALL, DatasetBrowser, DatasetLike
 
 # (sample_id, split, action) of the records, in dataset order.
 SAMPLES = [("s0", "train", "walk"), ("s1", "train", "sit"), ("s2", "test", "walk"),
@@ -29,15 +30,15 @@ def make_record(sample_id, split, action, scene, motion, scene_id="room0"):
     target = next(o for o in scene.objects if o.label not in ("wall", "floor"))
     anchor = next(o for o in scene.objects if o.label not in ("wall", "floor")
                   and o.id != target.id)
-    return {
-        "sample_id": sample_id, "split": split, "scene_id": scene_id, "action": action,
-        "text": f"{action} to the {target.label} near the {anchor.label}",
-        "target_object_id": target.id, "target_label": target.label,
-        "anchor_object_ids": [anchor.id], "relation": "near", "T_scene_motion": np.eye(4),
-        "anchor_frame": motion.anchor_frame, "source_motion_id": f"proc_{action}",
-        "template": "<action> the <target> near the <anchor>",
-        "num_frames": motion.num_frames, "motion": motion,
-    }
+    return Record(
+        sample_id=sample_id, split=split, scene_id=scene_id, action=action,
+        text=f"{action} to the {target.label} near the {anchor.label}",
+        target_object_id=target.id, target_label=target.label,
+        anchor_object_ids=(anchor.id,), relation="near", T_scene_motion=np.eye(4),
+        anchor_frame=motion.anchor_frame, source_motion_id=f"proc_{action}",
+        template="<action> the <target> near the <anchor>",
+        num_frames=motion.num_frames, motion=motion,
+    )
 
 
 @pytest.fixture
@@ -48,16 +49,16 @@ def dataset(small_scene, walk):
 
 def test_records_follow_the_documented_interface(dataset):
     assert isinstance(dataset, DatasetLike)
-    assert set(dataset[0]) == set(RECORD_KEYS)
+    assert isinstance(dataset[0], Record)
 
 
 def test_next_and_previous_wrap_around(dataset):
     browser = DatasetBrowser(dataset)
     assert browser.sample_id == "s0" and len(browser) == 6
-    assert [browser.next()["sample_id"] for _ in range(6)] == ["s1", "s2", "s3", "s4", "s5",
+    assert [browser.next().sample_id for _ in range(6)] == ["s1", "s2", "s3", "s4", "s5",
                                                                "s0"]
-    assert browser.previous()["sample_id"] == "s5"
-    assert browser.previous()["sample_id"] == "s4"
+    assert browser.previous().sample_id == "s5"
+    assert browser.previous().sample_id == "s4"
 
 
 def test_filters_by_action_and_split(dataset):
@@ -65,14 +66,14 @@ def test_filters_by_action_and_split(dataset):
     assert browser.actions == ["lie_down", "sit", "walk"]
     assert browser.splits == ["test", "train", "val"]
     browser.set_filter(action="walk")
-    assert [dataset[i]["sample_id"] for i in browser.indices] == ["s0", "s2", "s3"]
+    assert [dataset[i].sample_id for i in browser.indices] == ["s0", "s2", "s3"]
     browser.set_filter(action="walk", split="train")
-    assert [dataset[i]["sample_id"] for i in browser.indices] == ["s0", "s3"]
-    assert browser.next()["sample_id"] == "s3"
-    assert browser.next()["sample_id"] == "s0"
+    assert [dataset[i].sample_id for i in browser.indices] == ["s0", "s3"]
+    assert browser.next().sample_id == "s3"
+    assert browser.next().sample_id == "s0"
     browser.set_filter(split="test")  # action back to all
     assert browser.action == ALL
-    assert [dataset[i]["sample_id"] for i in browser.indices] == ["s2", "s4"]
+    assert [dataset[i].sample_id for i in browser.indices] == ["s2", "s4"]
 
 
 def test_a_filter_keeps_the_current_sample_when_it_passes(dataset):
@@ -95,6 +96,6 @@ def test_goto_clears_filters_that_hide_the_sample(dataset):
     browser = DatasetBrowser(dataset)
     browser.set_filter(action="sit")
     record = browser.goto("s5")
-    assert record["sample_id"] == "s5" and browser.action == ALL and browser.split == ALL
+    assert record.sample_id == "s5" and browser.action == ALL and browser.split == ALL
     with pytest.raises(KeyError):
         browser.goto("nope")

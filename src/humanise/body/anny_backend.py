@@ -30,7 +30,7 @@ from torch import Tensor
 
 from humanise.body.kinematics import forward_kinematics, linear_blend_skinning, skinning_transforms
 from humanise.body.skeleton import JOINT_NAMES, PARENTS
-from humanise.body.types import BodyOutput, LevelOfDetail
+from humanise.body.types import BodyOutput, LevelOfDetail, Rig
 from humanise.cache import cache_dir
 from humanise.geometry.rotations import axis_angle_to_matrix
 from humanise.geometry.sampling import farthest_point_sampling
@@ -255,6 +255,33 @@ class AnnyBody(torch.nn.Module):
     def rest_joints(self, betas: Tensor | None = None) -> Float[Tensor, "B 22 3"]:
         betas = self.default_betas(1) if betas is None else betas
         return self._rest_bones(betas)["reference_joints"][:, self._joint_bone]
+
+    @torch.no_grad()
+    def rig(self, betas: Tensor | None = None) -> Rig:
+        """All of anny's bones, its full mesh in anny's rest pose and its skin weights; the
+        inverse bind matrices ``[A_b | -A_b h_b]`` carry the rest-to-reference turn of
+        each bone (see ``humanise.body.kinematics``)."""
+        betas = self.default_betas(1) if betas is None else betas[:1]
+        rest = self._rest_bones(betas)
+        full = self._full
+        heads = rest["heads"][0].double()
+        turn = (torch.eye(3, dtype=torch.float64).expand(len(heads), 3, 3)
+                if rest["rest_to_ref"] is None else rest["rest_to_ref"][0].double())
+        inverse_bind = torch.zeros(len(heads), 4, 4, dtype=torch.float64)
+        inverse_bind[:, :3, :3] = turn
+        inverse_bind[:, :3, 3] = -(turn @ heads[..., None])[..., 0]
+        inverse_bind[:, 3, 3] = 1.0
+        weights = full.vertex_bone_weights
+        indices = torch.where(weights > 0, full.vertex_bone_indices, 0)
+        driven = tuple(tuple(b for j2, b in self._driven if j2 == j)
+                       for j in range(len(JOINT_NAMES)))
+        return Rig(bone_names=tuple(full.bone_labels),
+                   parents=tuple(int(p) for p in full.bone_parents),
+                   reference_positions=rest["reference_joints"][0].double().cpu().numpy(),
+                   inverse_bind=inverse_bind.cpu().numpy(),
+                   vertices=full.get_rest_vertices(rest["coeffs"])[0].double().cpu().numpy(),
+                   faces=self.faces, joint_indices=indices.cpu().numpy().astype(np.int64),
+                   joint_weights=weights.double().cpu().numpy(), driven=driven)
 
     def forward(
         self,

@@ -27,7 +27,7 @@ from torch import Tensor
 from humanise.body import skeleton
 from humanise.body.kinematics import forward_kinematics, linear_blend_skinning, skinning_transforms
 from humanise.body.skeleton import JOINT_NAMES, NUM_JOINTS, PARENTS
-from humanise.body.types import BodyOutput, LevelOfDetail
+from humanise.body.types import BodyOutput, LevelOfDetail, Rig
 from humanise.errors import UserError
 from humanise.geometry.rotations import axis_angle_to_matrix
 from humanise.geometry.sampling import farthest_point_sampling
@@ -151,6 +151,26 @@ class SmplxBody(torch.nn.Module):
     def rest_joints(self, betas: Tensor | None = None) -> Float[Tensor, "B 22 3"]:
         betas = self.default_betas(1) if betas is None else betas
         return self._shaped(betas)[1][:, :NUM_JOINTS]
+
+    @torch.no_grad()
+    def rig(self, betas: Tensor | None = None) -> Rig:
+        """Every joint of the model file (the hands and face keep their rest rotation),
+        the shaped mesh and its skin weights; without the pose correctives, which no
+        skinned-mesh format carries."""
+        betas = self.default_betas(1) if betas is None else betas[:1]
+        vertices, joints = self._shaped(betas)
+        joints64 = joints[0].double().cpu().numpy()
+        inverse_bind = np.tile(np.eye(4), (len(joints64), 1, 1))
+        inverse_bind[:, :3, 3] = -joints64
+        weights = self.bone_weights.double().cpu().numpy()
+        indices = np.where(weights > 0, self.bone_indices.cpu().numpy(), 0)
+        names = tuple(JOINT_NAMES) + tuple(f"joint{j}" for j in
+                                           range(NUM_JOINTS, self.num_model_joints))
+        return Rig(bone_names=names, parents=tuple(self.model_parents),
+                   reference_positions=joints64, inverse_bind=inverse_bind,
+                   vertices=vertices[0].double().cpu().numpy(), faces=self.faces,
+                   joint_indices=indices.astype(np.int64), joint_weights=weights,
+                   driven=tuple((j,) for j in range(NUM_JOINTS)))
 
     def forward(
         self,

@@ -31,6 +31,36 @@ class BodyOutput:
     lod: LevelOfDetail
 
 
+@dataclass(frozen=True)
+class Rig:
+    """A body shape as a skinned mesh for animation tools (glTF export), z-up, metres.
+
+    Posing it the glTF way gives the backend's own mesh (without SMPL-X's pose correctives):
+    each bone ``b`` has a local rotation (the identity unless it is one of ``driven[j]``,
+    which take canonical joint ``j``'s rotation) and the local translation
+    ``reference_positions[b] - reference_positions[parents[b]]`` (the root: its reference
+    position plus the motion's ``trans``); its world matrix ``M_b`` times
+    ``inverse_bind[b]`` is its skinning matrix, applied to ``vertices`` with the weights.
+    """
+
+    bone_names: tuple[str, ...]
+    parents: tuple[int, ...]
+    """Each bone's parent (-1: the root); parents precede their children."""
+    reference_positions: Float[np.ndarray, "N 3"]
+    """Bone heads in the pose whose rotations are all identity (the canonical rest)."""
+    inverse_bind: Float[np.ndarray, "N 4 4"]
+    vertices: Float[np.ndarray, "V 3"]
+    """The mesh in bind space (what the inverse bind matrices map from)."""
+    faces: np.ndarray
+    """``[F, 3]`` vertex indices."""
+    joint_indices: np.ndarray
+    """``[V, K]`` bones of each vertex's influences (0 where the weight is 0)."""
+    joint_weights: Float[np.ndarray, "V K"]
+    driven: tuple[tuple[int, ...], ...]
+    """Per canonical joint (``JOINT_NAMES`` order), the bones that take its rotation; the
+    first one's head is the joint."""
+
+
 @runtime_checkable
 class BodyModel(Protocol):
     """A differentiable, batched body model on the canonical 22-joint skeleton.
@@ -71,4 +101,8 @@ class BodyModel(Protocol):
     ) -> BodyOutput:
         """Pose the body. Rotations are axis-angle; ``betas`` default to the average shape
         and may have batch size 1 to share one shape across the batch."""
+        ...
+
+    def rig(self, betas: Float[Tensor, "1 S"] | None = None) -> Rig:
+        """The body of shape ``betas`` (default: the average) as a skinned mesh."""
         ...

@@ -42,6 +42,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run_demo(args: argparse.Namespace) -> int:
     from humanise.demo import run
+    from humanise.extras import require
+
+    require("render", "humanise demo (its MP4 renders)")
+    if args.full:
+        require("report", "humanise demo --full (its dataset report)")
 
     run(args.out, full=args.full, backend=args.backend, progress=not args.no_progress,
         scale=args.scale)

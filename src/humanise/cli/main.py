@@ -41,6 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
         data,
         demo,
         evaluate,
+        export,
         generate,
         motion,
         pretrain,
@@ -60,7 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-v", "--verbose", action="store_true", help="log debugging details")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in (body, scene, motion, synth, data, pretrain, train, recognizer, generate,
-                   evaluate, view, render, demo):
+                   evaluate, view, render, export, demo):
         module.register(subparsers)
     return parser
 

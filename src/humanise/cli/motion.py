@@ -76,6 +76,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     imp.add_argument("--scale", type=finite_float(0.0, 1000.0, low_open=True),
                      help="BVH units to metres, in (0, 1000] (default: match the body "
                           "model's leg length)")
+    imp.add_argument("--as-is", action="store_true",
+                     help="BVH: keep the clip as the file has it, without grounding it on "
+                          "the floor or locking its feet (for a clip humanise export wrote)")
     imp.add_argument("--backend", default="anny", help="body backend (default anny)")
     imp.add_argument("--out", type=output_file(".npz"), required=True, help="output .npz")
     imp.set_defaults(handler=run_import)
@@ -161,7 +164,8 @@ def run_import(args: argparse.Namespace) -> int:
     from humanise.motion.types import check_body
 
     model = _model(args.backend)
-    motion = load(args.path, model, action=args.action, scale=args.scale)
+    motion = load(args.path, model, action=args.action, scale=args.scale,
+                  clean=not args.as_is)
     check_body(motion, model, args.path)  # a clip of ours is read as it is
     save_motion(motion, args.out)
     print(f"wrote {args.out}: {motion.num_frames} frames at {motion.fps:g} fps")

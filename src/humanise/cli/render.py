@@ -65,6 +65,10 @@ def run_render(args: argparse.Namespace) -> int:
     from humanise.viz.render import RenderOptions, check_output, parse_size, render_to_file
     from humanise.viz.sources import load_weights
 
+    if args.out.suffix.lower() in (".mp4", ".gif"):
+        from humanise.extras import require
+
+        require("render", f"a {args.out.suffix.lower()} render")
     width, height = parse_size(args.size)
     check_output(args.out, args.strip, width, height)
     motion = load_motion(args.motion, args.sample_index)

@@ -78,6 +78,6 @@ def run_train(args: argparse.Namespace) -> int:
         return 0
     summary = train(args.data, args.out, config, resume=args.resume,
                     progress=not args.no_progress and sys.stderr.isatty())
-    if summary["rank"] == 0:  # one summary per run: the other ranks' lines would interleave
-        print(json.dumps(summary), flush=True)
+    if summary.rank == 0:  # one summary per run: the other ranks' lines would interleave
+        print(json.dumps(summary.as_dict()), flush=True)
     return 0

@@ -51,6 +51,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def build_app(args: argparse.Namespace, server=None):
     """The viewer for the parsed arguments (not started); ``UserError`` for bad input."""
+    from humanise.extras import require
+
+    require("viewer", "humanise view")
     from humanise.scene.specs import load_scene_spec
     from humanise.viz.generate_panel import load_generator
     from humanise.viz.panels import default_panels

@@ -1,8 +1,10 @@
-"""``open_dataset(DIR)``: a synthesised dataset as a sequence of records.
+"""``open_dataset(DIR)``: a synthesised dataset as a sequence of ``Record``s.
 
-Each record is a dict with ``sample_id, split, scene_id, action, text, target_object_id,
-target_label, anchor_object_ids, relation, T_scene_motion, anchor_frame, source_motion_id,
-motion`` (a Motion in the scene frame) and ``template``. Records come in a fixed order
+A record is the writer's ``Sample`` (sample_id, scene_id, action, text, target_object_id,
+target_label, anchor_object_ids, relation, template, anchor_frame, source_motion_id,
+num_frames) with the scene's ``split``, the placement ``T_scene_motion [4, 4]`` and the
+``motion`` (a Motion in the scene frame); ``dataset.metadata()`` lists the ``Entry`` of every
+record (the sample and its split) without reading a motion. Records come in a fixed order
 (scenes, then motions, then samples, as in the manifest) whatever produced the dataset;
 motions are read when a record is. ``dataset.scene(scene_id)`` returns the normalised Scene.
 See docs/synthesis.md for the files.
@@ -10,6 +12,7 @@ See docs/synthesis.md for the files.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -18,6 +21,7 @@ from typing import Any, overload
 import numpy as np
 
 from humanise.data.format import (
+    Sample,
     pairs,
     read_manifest,
     read_records,
@@ -29,9 +33,26 @@ from humanise.motion.types import Motion
 from humanise.scene.types import Scene
 
 
-class Dataset(Sequence[dict[str, Any]]):
+@dataclasses.dataclass(frozen=True)
+class Entry(Sample):
+    """A sample of the dataset with its scene's split."""
+
+    split: str
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Record(Entry):
+    """A sample with its placement and its motion, as ``dataset[i]`` returns it."""
+
+    T_scene_motion: np.ndarray
+    """``[4, 4]``: the motion's canonical frame in the scene frame."""
+    motion: Motion
+    """The placed motion, in the scene frame."""
+
+
+class Dataset(Sequence[Record]):
     def __init__(self, root: Path, manifest: dict[str, Any],
-                 index: list[tuple[Path, int, dict[str, Any]]]):
+                 index: list[tuple[Path, int, Entry]]):
         self.root = root
         self.manifest = manifest
         self._index = index
@@ -40,12 +61,12 @@ class Dataset(Sequence[dict[str, Any]]):
         return len(self._index)
 
     @overload
-    def __getitem__(self, i: int) -> dict[str, Any]: ...
+    def __getitem__(self, i: int) -> Record: ...
 
     @overload
-    def __getitem__(self, i: slice) -> list[dict[str, Any]]: ...
+    def __getitem__(self, i: slice) -> list[Record]: ...
 
-    def __getitem__(self, i: int | slice) -> dict[str, Any] | list[dict[str, Any]]:
+    def __getitem__(self, i: int | slice) -> Record | list[Record]:
         if isinstance(i, slice):
             return [self[k] for k in range(*i.indices(len(self)))]
         path, k, meta = self._index[i]
@@ -53,16 +74,17 @@ class Dataset(Sequence[dict[str, Any]]):
         motion = Motion(fps=float(arrays["fps"]), trans=arrays["trans"][k],
                         global_orient=arrays["global_orient"][k],
                         body_pose=arrays["body_pose"][k], betas=arrays["betas"][k],
-                        body_backend=str(arrays["body_backend"]), action=meta["action"],
-                        source={"motion_id": meta["source_motion_id"],
-                                "sample_id": meta["sample_id"]})
-        return {**meta, "T_scene_motion": arrays["T_scene_motion"][k].copy(), "motion": motion}
+                        body_backend=str(arrays["body_backend"]), action=meta.action,
+                        source={"motion_id": meta.source_motion_id,
+                                "sample_id": meta.sample_id})
+        return Record(**vars(meta), T_scene_motion=arrays["T_scene_motion"][k].copy(),
+                      motion=motion)
 
-    def __iter__(self) -> Iterator[dict[str, Any]]:
+    def __iter__(self) -> Iterator[Record]:
         for i in range(len(self)):
             yield self[i]
 
-    def metadata(self) -> list[dict[str, Any]]:
+    def metadata(self) -> list[Entry]:
         """Every record without its arrays (cheap: no motion is read)."""
         return [meta for _, _, meta in self._index]
 
@@ -99,5 +121,5 @@ def open_dataset(root: str | Path) -> Dataset:
         if not path.exists():
             continue  # an unfinished run: its finished part is readable
         for k, record in enumerate(read_records(path)):
-            index.append((path, k, {**record.as_dict(), "split": split}))
+            index.append((path, k, Entry(**vars(record), split=split)))
     return Dataset(root, manifest, index)

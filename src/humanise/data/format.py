@@ -58,12 +58,6 @@ class Sample:
         return cls(**{**values, "anchor_object_ids": tuple(values["anchor_object_ids"])})
 
 
-RECORD_KEYS: tuple[str, ...] = (*(f.name for f in dataclasses.fields(Sample)), "split",
-                                 "T_scene_motion", "motion")
-"""Keys of a record of ``open_dataset``: the ``Sample`` fields, the scene's split, the
-placement ``T_scene_motion [4,4]`` and ``motion`` (a ``Motion`` in the scene's frame)."""
-
-
 def manifest_path(root: Path) -> Path:
     return Path(root) / "manifest.json"
 

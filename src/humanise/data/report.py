@@ -38,6 +38,7 @@ from humanise.data.format import pairs, read_stats, shard_path
 from humanise.geometry.triangles import vertex_faces
 from humanise.io_utils import atomic_path, write_text_atomic
 from humanise.motion import measures
+from humanise.motion.types import Motion
 from humanise.scene.normalise import FLOOR
 from humanise.scene.surfaces import resting_on
 from humanise.scene.types import Scene
@@ -46,20 +47,20 @@ FRAME_STEP = 3
 WORST = 10  # samples listed by non-target penetration
 
 
-def sample_quality(record: dict[str, Any], scene: Scene, model: BodyModel,
-                   tree: cKDTree | None = None, vertices: np.ndarray | None = None,
+def sample_quality(motion: Motion, target_id: int, anchor_frame: int, floor_z: float,
+                   scene: Scene, model: BodyModel, tree: cKDTree | None = None,
+                   vertices: np.ndarray | None = None,
                    frame_step: int = FRAME_STEP) -> dict[str, float]:
-    """The quality measures of one dataset record in its scene (see the module doc);
-    ``vertices [T,V,3]``: its proxy meshes when already posed; the collision measures
-    look at every ``frame_step``-th frame."""
+    """The quality measures (see the module doc) of a motion in ``scene`` acting on the
+    object ``target_id`` at ``anchor_frame``, the floor at ``floor_z``; ``vertices
+    [T,V,3]``: its proxy meshes when already posed; the collision measures look at every
+    ``frame_step``-th frame."""
     solid = scene.semantic_ids != FLOOR
     points = scene.points[solid].astype(np.float64)
     tree = tree if tree is not None else cKDTree(points)
-    target = next(o for o in scene.objects if o.id == record["target_object_id"])
+    target = next(o for o in scene.objects if o.id == target_id)
     group = [target.id, *resting_on(scene, target)]
     nontarget = ~np.isin(scene.instance_ids[solid], group)
-    motion = record["motion"]
-    floor_z = float(record["T_scene_motion"][2, 3])
     if vertices is None:
         vertices = measures.pose(motion, model, "proxy").vertices
     reg = regions(model, "proxy")
@@ -77,7 +78,7 @@ def sample_quality(record: dict[str, Any], scene: Scene, model: BodyModel,
             "nontarget_depth_m": measures.deepest(frames, nontarget),
             "foot_skating_m": float(max(skating, default=0.0)),
             "floor_contact": measures.floor_contact(lifted, reg.feet),
-            "target_distance_m": measures.target_distance(vertices[record["anchor_frame"]],
+            "target_distance_m": measures.target_distance(vertices[anchor_frame],
                                                           target_points)}
 
 
@@ -99,7 +100,7 @@ def build_report(dataset: Dataset, model: BodyModel, progress: bool = True) -> d
     per_action: dict[str, dict[str, list[float]]] = {}
     by_scene: dict[str, list[int]] = {}
     for i, m in enumerate(meta):
-        by_scene.setdefault(m["scene_id"], []).append(i)
+        by_scene.setdefault(m.scene_id, []).append(i)
     bar = tqdm(total=len(meta), desc="report", unit="sample", disable=not progress)
     worst: list[dict[str, Any]] = []
     for scene_id, indices in by_scene.items():
@@ -107,27 +108,28 @@ def build_report(dataset: Dataset, model: BodyModel, progress: bool = True) -> d
         tree = cKDTree(scene.points[scene.semantic_ids != FLOOR].astype(np.float64))
         for i in indices:
             record = dataset[i]
-            q = sample_quality(record, scene, model, tree)
-            worst.append({"sample_id": record["sample_id"], "text": record["text"],
+            q = sample_quality(record.motion, record.target_object_id, record.anchor_frame,
+                               float(record.T_scene_motion[2, 3]), scene, model, tree)
+            worst.append({"sample_id": record.sample_id, "text": record.text,
                           "nontarget_penetration_rate": q["nontarget_penetration_rate"],
                           "nontarget_depth_m": q["nontarget_depth_m"]})
             for key, value in q.items():
                 quality.setdefault(key, []).append(value)
-                per_action.setdefault(record["action"], {}).setdefault(key, []).append(value)
+                per_action.setdefault(record.action, {}).setdefault(key, []).append(value)
             bar.update(1)
     bar.close()
-    lengths = [m["num_frames"] for m in meta]
-    words = [len(m["text"].split()) for m in meta]
+    lengths = [m.num_frames for m in meta]
+    words = [len(m.text.split()) for m in meta]
     return {
         "samples": len(meta),
         "scenes": len(dataset.manifest["scenes"]),
         "motions": len(dataset.manifest["motions"]),
         "counts": {
-            "action": dict(Counter(m["action"] for m in meta)),
-            "category": dict(Counter(m["target_label"] for m in meta).most_common()),
-            "split": dict(Counter(m["split"] for m in meta)),
-            "scene": dict(Counter(m["scene_id"] for m in meta)),
-            "relation": dict(Counter(str(m["relation"]) for m in meta)),
+            "action": dict(Counter(m.action for m in meta)),
+            "category": dict(Counter(m.target_label for m in meta).most_common()),
+            "split": dict(Counter(m.split for m in meta)),
+            "scene": dict(Counter(m.scene_id for m in meta)),
+            "relation": dict(Counter(str(m.relation) for m in meta)),
         },
         "clip_length_frames": {"histogram": _histogram(lengths, 10), **_summary(lengths)},
         "sentence_length_words": {"histogram": _histogram(words, 1), **_summary(words)},
@@ -174,6 +176,9 @@ def _histogram(values: list[int], width: int) -> dict[str, int]:
 
 
 def write_plots(report: dict[str, Any], folder: Path) -> list[Path]:
+    from humanise.extras import require
+
+    require("report", "the dataset report's plots")
     import matplotlib
 
     matplotlib.use("Agg")

@@ -89,7 +89,7 @@ def split_cases(root: Path, split: str, actions: tuple[str, ...], max_frames: in
 
     dataset = open_dataset(root)
     wanted = [i for i, r in enumerate(dataset.metadata())
-              if r["split"] == split and r["action"] in actions]
+              if r.split == split and r.action in actions]
     if not wanted:
         raise UserError(f"the {split!r} split has no samples of {', '.join(actions)}", root)
     if limit is not None and limit < len(wanted):
@@ -97,19 +97,19 @@ def split_cases(root: Path, split: str, actions: tuple[str, ...], max_frames: in
     cases = []
     for i in wanted:
         record = dataset[i]
-        scene = dataset.scene(record["scene_id"])
-        motion: Motion = record["motion"]
-        keep = crop(motion.num_frames, max_frames, record["action"])
+        scene = dataset.scene(record.scene_id)
+        motion: Motion = record.motion
+        keep = crop(motion.num_frames, max_frames, record.action)
         truth = Motion(fps=motion.fps, trans=motion.trans[keep],
                        global_orient=motion.global_orient[keep],
                        body_pose=motion.body_pose[keep], betas=motion.betas,
                        body_backend=motion.body_backend, action=motion.action,
                        source=motion.source)
         cases.append(EvalCase(
-            case_id=record["sample_id"], scene=scene, text=record["text"],
-            action=record["action"], target=scene.object(record["target_object_id"]),
+            case_id=record.sample_id, scene=scene, text=record.text,
+            action=record.action, target=scene.object(record.target_object_id),
             frames=truth.num_frames, truth=truth,
-            floor_z=float(record["T_scene_motion"][2, 3]), relation=record.get("relation")))
+            floor_z=float(record.T_scene_motion[2, 3]), relation=record.relation))
     return cases
 
 

@@ -54,6 +54,7 @@ from torch import Tensor, nn
 
 from humanise.errors import UserError
 from humanise.model.config import ACTIONS
+from humanise.model.training_steps import TrainingSteps
 from humanise.motion.types import Motion
 
 if TYPE_CHECKING:
@@ -469,8 +470,6 @@ def fit(
     """Train on features (``motion_features``) and action indices (into ``ACTIONS``);
     keep the epoch with the best val accuracy (ties: lower val loss; no val set: the last
     epoch). ``meta`` holds the config, seed, history and accuracies."""
-    from tqdm import tqdm
-
     config = config or RecognizerConfig()
     if not len(train_features):
         raise ValueError("no train clips")
@@ -483,26 +482,17 @@ def fit(
     counts = torch.bincount(y, minlength=len(ACTIONS)).double()
     class_weight = torch.where(counts > 0, len(y) / (len(ACTIONS) * counts.clamp_min(1)),
                                torch.zeros_like(counts)).float()
-    steps_per_epoch = math.ceil(len(x) / config.batch_size)
     history: list[dict[str, Any]] = []
     started = time.perf_counter()
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
         generator = torch.Generator().manual_seed(seed)
-        net = RecognizerNet(config)
-        flat = x.reshape(-1, FEATURE_CHANNELS).double()
-        net.feature_mean.copy_(flat.mean(0).float())
-        net.feature_std.copy_(flat.std(0).clamp_min(1e-3).float())
-        del flat
+        net = _new_net(config, x)
         optimizer = torch.optim.AdamW(net.parameters(), lr=config.lr,
                                       weight_decay=config.weight_decay)
-        schedule = torch.optim.lr_scheduler.LambdaLR(
-            optimizer, lambda step: 0.5 * (1 + math.cos(
-                math.pi * min(step, config.epochs * steps_per_epoch)
-                / (config.epochs * steps_per_epoch))))
+        steps = TrainingSteps(optimizer, config.epochs * math.ceil(len(x) / config.batch_size),
+                              schedule="cosine", desc="train-recognizer", progress=progress)
         best: tuple[tuple[float, float], int, dict[str, Tensor]] | None = None
-        bar = tqdm(total=config.epochs * steps_per_epoch, desc="train-recognizer", unit="step",
-                   disable=not progress, dynamic_ncols=True)
         for epoch in range(1, config.epochs + 1):
             net.train()
             order = torch.randperm(len(x), generator=generator)
@@ -511,29 +501,22 @@ def fit(
                 batch = order[start:start + config.batch_size]
                 _, logits = net(_turned(x[batch], config.yaw_jitter_deg, generator))
                 loss = torch.nn.functional.cross_entropy(logits, y[batch], weight=class_weight)
-                optimizer.zero_grad(set_to_none=True)
-                loss.backward()
-                optimizer.step()
-                schedule.step()
-                total += float(loss.detach()) * len(batch)
-                bar.update(1)
+                total += steps.take(loss) * len(batch)
             row: dict[str, Any] = {"epoch": epoch, "loss": total / len(x)}
+            key = (float(epoch), 0.0)
             if have_val:
                 val = _accuracy(net, vx, vy)
                 row.update(val_accuracy=val["accuracy"], val_loss=val["loss"])
                 key = (float(val["accuracy"]), -float(val["loss"]))
-                bar.set_postfix(val_acc=val["accuracy"])
-            else:
-                key = (float(epoch), 0.0)
+                steps.bar.set_postfix(val_acc=val["accuracy"])
             history.append(row)
             if best is None or key > best[0]:
                 best = (key, epoch, {k: v.clone() for k, v in net.state_dict().items()})
-        bar.close()
+        steps.close()
     assert best is not None
     net.load_state_dict(best[2])
     set_embedding_scale(net, x)
-    train_stats = _accuracy(net, x, y)
-    val_stats = _accuracy(net, vx, vy)
+    train_stats, val_stats = _accuracy(net, x, y), _accuracy(net, vx, vy)
     meta = {"kind": KIND, "config": dataclasses.asdict(config), "actions": list(ACTIONS),
             "features": feature_settings(), "seed": int(seed), "epochs": config.epochs,
             "best_epoch": best[1], "history": history,
@@ -544,6 +527,15 @@ def fit(
             "parameters": sum(p.numel() for p in net.parameters()),
             "fit_seconds": round(time.perf_counter() - started, 2)}
     return Recognizer(net, meta)
+
+
+def _new_net(config: RecognizerConfig, features: Tensor) -> RecognizerNet:
+    """A fresh network whose input standardisation is that of ``features``."""
+    net = RecognizerNet(config)
+    flat = features.reshape(-1, FEATURE_CHANNELS).double()
+    net.feature_mean.copy_(flat.mean(0).float())
+    net.feature_std.copy_(flat.std(0).clamp_min(1e-3).float())
+    return net
 
 
 @torch.no_grad()
@@ -587,8 +579,8 @@ def _split_features(dataset: Any, indices: list[int], progress: bool, split: str
         for start in range(0, len(indices), chunk):
             records = [dataset[i] for i in indices[start:start + chunk]]
             out[start:start + len(records)] = motion_features(
-                [r["motion"] for r in records],
-                [float(r["T_scene_motion"][2, 3]) for r in records])
+                [r.motion for r in records],
+                [float(r.T_scene_motion[2, 3]) for r in records])
             bar.update(len(records))
     return out
 
@@ -622,12 +614,12 @@ def train_recognizer(
     records = dataset.metadata()
     splits: dict[str, list[int]] = {"train": [], "val": [], "test": []}
     for i, record in enumerate(records):
-        if record["split"] in splits:
-            splits[record["split"]].append(i)
+        if record.split in splits:
+            splits[record.split].append(i)
     if not splits["train"]:
         raise UserError("the dataset's train split is empty: no clips to train the "
                         "recogniser on", root)
-    labels = {split: _labels([records[i]["action"] for i in indices], f"the {split} split",
+    labels = {split: _labels([records[i].action for i in indices], f"the {split} split",
                              root) for split, indices in splits.items()}
     missing = [a for i, a in enumerate(ACTIONS) if not (labels["train"] == i).any()]
     if missing:

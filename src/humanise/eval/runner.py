@@ -156,9 +156,8 @@ def _case_figures(case: EvalCase, motions: list[Motion], bodies: Bodies,
     checked = judged[:options.plausibility_samples]
     posed = list(bodies.clip_meshes(checked)) if checked else []
     for motion, vertices in zip(checked, posed, strict=True):
-        record = {"target_object_id": case.target.id, "motion": motion,
-                  "anchor_frame": anchor, "T_scene_motion": _floor(case.floor_z)}
-        q = sample_quality(record, case.scene, bodies.model, tree, vertices, FRAME_STEP)
+        q = sample_quality(motion, case.target.id, anchor, case.floor_z, case.scene,
+                           bodies.model, tree, vertices, FRAME_STEP)
         q["target_contact"] = float(q["target_distance_m"] <= CONTACT_M)
         quality.append(q)
     for key in PLAUSIBILITY:
@@ -170,12 +169,6 @@ def _case_figures(case: EvalCase, motions: list[Motion], bodies: Bodies,
                                                       for lab in recognised.labels]))
         features = recognised.embeddings
     return figures, features
-
-
-def _floor(z: float) -> np.ndarray:
-    placement = np.eye(4)
-    placement[2, 3] = z
-    return placement
 
 
 # --------------------------------------------------------------------------- a model

@@ -10,13 +10,13 @@ from __future__ import annotations
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import torch
 from jaxtyping import Float
 from torch import Tensor
 
+from humanise.data.dataset import Record
 from humanise.errors import UserError
 from humanise.geometry.rotations import axis_angle_to_matrix
 from humanise.geometry.transforms import rotation_about_z
@@ -85,20 +85,20 @@ class TrainingData:
         if body_backend is None:
             body_backend = str(dataset.manifest.get("config", {}).get("backend", "anny"))
         wanted = [i for i, r in enumerate(dataset.metadata())
-                  if r["split"] == split and r["action"] in config.actions]
+                  if r.split == split and r.action in config.actions]
         scenes: list[ModelScene] = []
         tables: list[ObjectTable] = []
         scene_index: dict[str, int] = {}
         records = [dataset[i] for i in wanted]
         model = body.load(body_backend)
-        betas = np.stack([r["motion"].betas for r in records]) if records else np.zeros((0, 6))
+        betas = np.stack([r.motion.betas for r in records]) if records else np.zeros((0, 6))
         if records and betas.shape[1] != config.num_betas:
             raise UserError(f"the dataset's bodies have {betas.shape[1]} shape parameters; "
                             f"the model takes {config.num_betas}", root)
         rest = _rest_pelvis(model, betas)
         clips = []
         for record, rest_pelvis in zip(records, rest, strict=True):
-            sid = record["scene_id"]
+            sid = record.scene_id
             if sid not in scene_index:
                 scene_index[sid] = len(scenes)
                 scenes.append(ModelScene.from_scene(
@@ -109,18 +109,18 @@ class TrainingData:
                         dataset.scene(sid), scenes[-1].T_scene_model[:3, 3],
                         config.object_points, scene_seed(seed, sid), config.scene.use_color))
             model_scene = scenes[scene_index[sid]]
-            motion = record["motion"]
-            keep = crop(motion.num_frames, config.motion.max_frames, record["action"])
+            motion = record.motion
+            keep = crop(motion.num_frames, config.motion.max_frames, record.action)
             scene = dataset.scene(sid)
-            target = scene.object(record["target_object_id"])
+            target = scene.object(record.target_object_id)
             clips.append(Clip(
-                scene=scene_index[sid], sample_id=record["sample_id"], text=record["text"],
-                action=config.actions.index(record["action"]),
+                scene=scene_index[sid], sample_id=record.sample_id, text=record.text,
+                action=config.actions.index(record.action),
                 pelvis=model_scene.to_model(motion.trans[keep] + rest_pelvis).astype(np.float32),
                 rotvec=np.concatenate([motion.global_orient[keep, None],
                                        motion.body_pose[keep]], 1).astype(np.float32),
                 betas=motion.betas.astype(np.float32), rest_pelvis=rest_pelvis,
-                target_id=int(record["target_object_id"]),
+                target_id=int(record.target_object_id),
                 target_centre=model_scene.to_model(target.center).astype(np.float32),
                 variants=_variants(record, [o.label for o in scene.objects], seed,
                                    paraphrases)))
@@ -131,15 +131,15 @@ def grounds_objects(config: ModelConfig) -> bool:
     return config.grounded and config.grounding == "objects"
 
 
-def _variants(record: dict[str, Any], labels: list[str], seed: int, count: int
+def _variants(record: Record, labels: list[str], seed: int, count: int
               ) -> tuple[str, ...]:
     """``count`` paraphrases of a record's sentence, seeded by the run and the sample."""
     if count <= 0:
         return ()
     from humanise.synth.language import paraphrase
 
-    rng = np.random.default_rng([seed, zlib.crc32(record["sample_id"].encode())])
-    return tuple(paraphrase(record["text"], record["action"], labels, rng)
+    rng = np.random.default_rng([seed, zlib.crc32(record.sample_id.encode())])
+    return tuple(paraphrase(record.text, record.action, labels, rng)
                  for _ in range(count))
 
 

@@ -103,16 +103,6 @@ def split_samples(probabilities: np.ndarray, k: int) -> np.ndarray:
     return np.repeat(rows, counts)
 
 
-def _expand(condition: Condition, k: int) -> Condition:
-    """A batch-of-one condition repeated for k samples (views, no copies)."""
-    expanded = dataclasses.replace(condition)
-    for f in dataclasses.fields(condition):
-        value = getattr(condition, f.name)
-        if value is not None:
-            setattr(expanded, f.name, value.expand(k, *value.shape[1:]))
-    return expanded
-
-
 class Generator:
     """A trained model ready to generate: ``Generator.from_checkpoint(run=None)`` loads a
     run folder (or, without one, the shipped checkpoint); ``generate(scene, text, k=,
@@ -259,12 +249,72 @@ class Generator:
         scene's objects) unless ``anyway``. ``refine`` (default) corrects each sample's
         contact with its object and its penetration of everything else after decoding
         (``humanise.model.refine``); ``refine=False`` returns the decoder's motions."""
+        use_action, use_target = self._check_request(scene, text, k, frames, target_centre,
+                                                     action, anyway)
+        model, cfg = self.model, self.config.model
+        prepared, scene_in = self.prepare(scene)
+        words, word_mask = self.text.encode([text])
+        shape = self._betas(betas)
+        given_target = (torch.as_tensor(prepared.to_model(np.asarray(target_centre, float)),
+                                        dtype=torch.float32, device=self.device)[None]
+                        if use_target else None)
+        given_action = (torch.tensor([cfg.actions.index(str(action))], device=self.device)
+                        if use_action else None)
+        condition = model.condition(scene_in, words, word_mask, shape,
+                                    given_action=given_action, given_target=given_target)
+        region, rows, grounding = None, None, {}
+        if cfg.grounded and given_target is not None:  # the true-target baseline
+            region = given_target.expand(k, -1)
+        elif condition.object_logits is not None:
+            grounding = self._grounding(scene, condition, k)
+            rows = torch.as_tensor(grounding.pop("rows"), device=self.device)
+        gen = torch.Generator(device=self.device).manual_seed(seed)
+        sampled = model.sample_condition(condition.repeat(k), scene_in.repeat(k), frames,
+                                         gen, region, rows)
+        pelvis, rotations = model.representation.decode(sampled.motion)
+        trans_t = (pelvis - self.body.rest_joints(shape)[0, 0]
+                   + torch.as_tensor(prepared.T_scene_model[:3, 3], dtype=pelvis.dtype,
+                                     device=pelvis.device))
+        probs = ({a: 1.0 for a in cfg.actions} if condition.action_logits is None else
+                 dict(zip(cfg.actions, condition.action_logits.softmax(-1)[0].tolist(),
+                          strict=True)))
+        predicted = max(probs, key=probs.__getitem__)
+        acting = str(action) if use_action else predicted
+        refined: dict[str, Any] = {}
+        if refine:
+            guess = sampled.region if sampled.region is not None else condition.target_centre
+            trans_t, rotations, refined = self._refine(
+                scene, acting, grounding.get("sample_objects"),
+                None if guess is None else guess[0].cpu().numpy(), prepared, trans_t,
+                rotations, shape)
+        rotvec = model.representation.axis_angle(rotations).cpu().numpy()
+        trans = trans_t.cpu().numpy()
+        centre = self._target_centre(scene, given_target, sampled.region, condition, grounding)
+        meta = {"seed": seed, "k": k, "frames": frames, "checkpoint_step":
+                self.meta.get("state", {}).get("best_step"), "grounded": cfg.grounded,
+                "given_target": use_target, "given_action": action if use_action else None,
+                "refined": refined or False}
+        motions = [Motion(fps=30.0, trans=trans[i], global_orient=rotvec[i, :, 0],
+                          body_pose=rotvec[i, :, 1:], betas=shape[0].cpu().numpy(),
+                          body_backend=self.body_backend, action=acting,
+                          source={"generated": text, "seed": seed, "sample": i})
+                   for i in range(k)]
+        return Generation(text=text, motions=motions,
+                          target_centre=centre + prepared.T_scene_model[:3, 3],
+                          action=predicted, action_probabilities=probs,
+                          attention=self._point_attention(scene, prepared, condition),
+                          meta=meta, **grounding)
+
+    def _check_request(self, scene: Scene, text: str, k: int, frames: int,
+                       target_centre: np.ndarray | None, action: str | None,
+                       anyway: bool) -> tuple[bool, bool]:
+        """Refuse a request ``generate`` cannot serve (``UserError``, one line); whether
+        the given action and the given target centre are used."""
         if not 1 <= k <= MAX_SAMPLES:
             raise UserError(f"k = {k}: choose 1 to {MAX_SAMPLES} samples")
         if not MIN_FRAMES <= frames <= MAX_FRAMES:
             raise UserError(f"frames = {frames}: choose {MIN_FRAMES} to {MAX_FRAMES}")
-        model, cfg = self.model, self.config.model
-        takes = self.takes
+        cfg, takes = self.config.model, self.takes
         if action is not None and action not in cfg.actions:
             raise UserError(f"action {action!r}: this model knows "
                             f"{', '.join(cfg.actions)}")
@@ -275,8 +325,8 @@ class Generator:
             raise UserError("this model takes the true target centre as input "
                             f"({self._given_hint()}): pass target_centre=...")
         if target_centre is not None:
-            target_centre = np.asarray(target_centre, dtype=np.float64)
-            if target_centre.shape != (3,) or not np.isfinite(target_centre).all():
+            centre = np.asarray(target_centre, dtype=np.float64)
+            if centre.shape != (3,) or not np.isfinite(centre).all():
                 raise UserError("target_centre: expected 3 finite numbers (scene frame)")
         use_action = action is not None and "action" in takes
         use_target = target_centre is not None and ("target" in takes or cfg.grounded)
@@ -294,84 +344,33 @@ class Generator:
         complaint = nothing_named(text, [o.label for o in scene.objects], scene.scene_id)
         if complaint is not None and not anyway:
             raise UserError(complaint)
-        prepared, scene_in = self.prepare(scene)
-        words, word_mask = self.text.encode([text])
+        return use_action, use_target
+
+    def _betas(self, betas: np.ndarray | None) -> torch.Tensor:
+        """The body shape as a ``[1, num_betas]`` tensor (the body model's default)."""
         shape = (self.body.default_betas(1) if betas is None else
                  torch.as_tensor(np.asarray(betas, np.float32).reshape(1, -1)))
-        if shape.shape[1] != cfg.num_betas:
-            raise UserError(f"betas: the model takes {cfg.num_betas} shape parameters")
-        shape = shape.to(self.device, torch.float32)
-        given_target = None
-        if use_target and target_centre is not None:
-            given_target = torch.as_tensor(prepared.to_model(target_centre),
-                                           dtype=torch.float32, device=self.device)[None]
-        given_action = (torch.tensor([cfg.actions.index(action)], device=self.device)
-                        if use_action and action is not None else None)
-        condition = model.condition(scene_in, words, word_mask, shape,
-                                    given_action=given_action, given_target=given_target)
-        scene_k = SceneInput(xyz=scene_in.xyz.expand(k, -1, -1),
-                             features=scene_in.features.expand(k, -1, -1),
-                             instance=scene_in.instance.expand(k, -1),
-                             objects=(None if scene_in.objects is None
-                                      else scene_in.objects.expand(k)))
-        region, rows, grounding = None, None, {}
-        if cfg.grounded and given_target is not None:  # the true-target baseline
-            region = given_target.expand(k, -1)
-        elif condition.object_logits is not None:
-            grounding = self._grounding(scene, condition, k)
-            rows = torch.as_tensor(grounding.pop("rows"), device=self.device)
-            region = model.object_region(scene_k, rows)
-        elif cfg.grounded:
-            region = model.predicted_region(condition).expand(k, -1)
-        gen = torch.Generator(device=self.device).manual_seed(seed)
-        z = torch.randn(k, cfg.latent, generator=gen, device=self.device)
-        out = model.decode(z, _expand(condition, k), scene_k, region, frames, rows)
-        pelvis, rotations = model.representation.decode(out)
-        rest_pelvis = self.body.rest_joints(shape)[0, 0]
-        trans_t = pelvis - rest_pelvis + torch.as_tensor(prepared.T_scene_model[:3, 3],
-                                                         dtype=pelvis.dtype, device=pelvis.device)
+        if shape.shape[1] != self.config.model.num_betas:
+            raise UserError(f"betas: the model takes {self.config.model.num_betas} shape "
+                            "parameters")
+        return shape.to(self.device, torch.float32)
 
-        probs = ({a: 1.0 for a in cfg.actions} if condition.action_logits is None else
-                 dict(zip(cfg.actions, condition.action_logits.softmax(-1)[0].tolist(),
-                          strict=True)))
-        predicted = max(probs, key=probs.__getitem__)
-        refined: dict[str, Any] = {}
-        if refine:
-            acting = action if use_action and action is not None else predicted
-            guess = (region if region is not None else condition.target_centre)
-            trans_t, rotations, refined = self._refine(
-                scene, acting, grounding.get("sample_objects"),
-                None if guess is None else guess[0].cpu().numpy(), prepared, trans_t,
-                rotations, shape)
-        rotvec = model.representation.axis_angle(rotations).cpu().numpy()
-        trans = trans_t.cpu().numpy()
+    def _target_centre(self, scene: Scene, given_target: torch.Tensor | None,
+                       region: torch.Tensor | None, condition: Condition,
+                       grounding: dict[str, Any]) -> np.ndarray:
+        """The target the samples were decoded for (model frame): the given centre, the
+        chosen object's box centre, the region, the predicted centre, or NaN."""
         if given_target is not None:
-            centre = given_target[0].cpu().numpy()
-        elif region is not None:
-            centre = region[0].cpu().numpy()
-            if grounding:  # the chosen object's box centre
-                table = self._scenes[id(scene)][3]
-                assert table is not None
-                centre = table.centre[table.index(grounding["target_object"].id)]
-        elif condition.target_centre is not None:
-            centre = condition.target_centre[0].cpu().numpy()
-        else:
-            centre = np.full(3, np.nan)
-        meta = {"seed": seed, "k": k, "frames": frames, "checkpoint_step":
-                self.meta.get("state", {}).get("best_step"), "grounded": cfg.grounded,
-                "given_target": use_target, "given_action": action if use_action else None,
-                "refined": refined or False}
-        motions = [Motion(fps=30.0, trans=trans[i], global_orient=rotvec[i, :, 0],
-                          body_pose=rotvec[i, :, 1:], betas=shape[0].cpu().numpy(),
-                          body_backend=self.body_backend,
-                          action=action if use_action and action is not None else predicted,
-                          source={"generated": text, "seed": seed, "sample": i})
-                   for i in range(k)]
-        return Generation(text=text, motions=motions,
-                          target_centre=centre + prepared.T_scene_model[:3, 3],
-                          action=predicted, action_probabilities=probs,
-                          attention=self._point_attention(scene, prepared, condition),
-                          meta=meta, **grounding)
+            return given_target[0].cpu().numpy()
+        if grounding:
+            table = self._scenes[id(scene)][3]
+            assert table is not None
+            return table.centre[table.index(grounding["target_object"].id)]
+        if region is not None:
+            return region[0].cpu().numpy()
+        if condition.target_centre is not None:
+            return condition.target_centre[0].cpu().numpy()
+        return np.full(3, np.nan)
 
     def _refine(self, scene: Scene, action: str, sample_objects: list[int] | None,
                 guess: np.ndarray | None, prepared: ModelScene, trans: torch.Tensor,

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import Any
 
 import torch
 from jaxtyping import Bool, Float, Int
@@ -59,6 +60,13 @@ class SceneInput:
     objects: ObjectBatch | None = None
     """The scene's object instances (object grounding); None: ground on tokens."""
 
+    def repeat(self, k: int) -> SceneInput:
+        """A batch of one scene as k rows (views, no copies)."""
+        rows: dict[str, Any] = {f.name: _repeat(getattr(self, f.name), k)
+                                for f in dataclasses.fields(self) if f.name != "objects"}
+        return SceneInput(**rows,
+                          objects=None if self.objects is None else self.objects.expand(k))
+
 
 @dataclass
 class Condition:
@@ -72,6 +80,16 @@ class Condition:
     grounding_logits: Float[Tensor, "B S"] | None
     object_tokens: Float[Tensor, "B O W"] | None = None
     object_logits: Float[Tensor, "B O"] | None = None
+
+    def repeat(self, k: int) -> Condition:
+        """A batch-of-one condition as k rows (views, no copies)."""
+        rows: dict[str, Any] = {f.name: _repeat(getattr(self, f.name), k)
+                                for f in dataclasses.fields(self)}
+        return Condition(**rows)
+
+
+def _repeat(value: Tensor | None, k: int) -> Tensor | None:
+    return None if value is None else value.expand(k, *value.shape[1:])
 
 
 @dataclass
@@ -390,16 +408,28 @@ class HumaniseCVAE(nn.Module):
         baseline), or the given target centre itself when the model takes one."""
         condition = self.condition(scene, words, word_mask, betas, given_action,
                                    given_target)
-        index = None
+        if self.config.grounded and region is None and "target" in self.config.given:
+            region = given_target
+        return self.sample_condition(condition, scene, frames, generator, region)
+
+    def sample_condition(self, condition: Condition, scene: SceneInput, frames: int,
+                         generator: torch.Generator | None = None,
+                         region: Float[Tensor, "B 3"] | None = None,
+                         object_rows: Int[Tensor, " B"] | None = None) -> Sampled:
+        """One motion per row of ``condition`` from the prior. A grounded model decodes
+        from ``region`` when given, else from the objects ``object_rows`` (rows of the
+        scene's object table) when given, else from its own best choice
+        (``choose_target``)."""
         if self.config.grounded and region is None:
-            if "target" in self.config.given:
-                region = given_target
+            if object_rows is not None:
+                region = self.object_region(scene, object_rows)
             else:
-                region, index = self.choose_target(condition, scene)
-        z = torch.randn(len(betas), self.config.latent, generator=generator,
-                        device=betas.device)
-        return Sampled(self.decode(z, condition, scene, region, frames, index), condition,
-                       region)
+                region, object_rows = self.choose_target(condition, scene)
+        vector = condition.vector
+        z = torch.randn(len(vector), self.config.latent, generator=generator,
+                        device=vector.device)
+        return Sampled(self.decode(z, condition, scene, region, frames, object_rows),
+                       condition, region)
 
 
 def has_objects(scene: SceneInput) -> bool:

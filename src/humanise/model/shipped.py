@@ -16,11 +16,11 @@ JSON is of the stored file, whatever its dtype.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 from humanise.errors import UserError
+from humanise.versioned import read_versioned
 
 FOLDER = Path(__file__).resolve().parents[1] / "checkpoints" / "default"
 """Where the shipped checkpoint lives in this install (tests point it elsewhere)."""
@@ -51,11 +51,10 @@ def path() -> Path:
 def info() -> dict[str, Any]:
     """A short description of the shipped model from its ``model.json``: preset-level
     sizes, the training step, the dataset it was trained on (as recorded)."""
-    meta_path = path() / "model.json"
-    try:
-        meta = json.loads(meta_path.read_text())
-    except (OSError, ValueError, UnicodeDecodeError) as err:
-        raise UserError(f"unreadable shipped checkpoint JSON ({err})", meta_path) from None
+    from humanise.data import checkpoint
+
+    meta = read_versioned(path() / "model.json", checkpoint.FORMAT, checkpoint.VERSION,
+                          "shipped checkpoint")
     model = meta.get("config", {}).get("model", {})
     state = meta.get("state", {})
     return {"folder": str(FOLDER), "step": state.get("best_step"),

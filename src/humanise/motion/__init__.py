@@ -31,11 +31,12 @@ def procedural(action: str, seed: int, **kwargs: object) -> Motion:
 
 
 def load(path: str | Path, model: BodyModel | None = None, *, action: str | None = None,
-         scale: float | None = None) -> Motion:
+         scale: float | None = None, clean: bool = True) -> Motion:
     """Any supported motion file as a Motion at 30 fps on ``model`` (default: anny).
 
     ``.bvh``: BVH import; ``.npz`` in the project's format: read as is; other ``.npz``:
-    AMASS import. ``action`` labels imported clips; ``scale`` converts BVH units to metres.
+    AMASS import. ``action`` labels imported clips; ``scale`` converts BVH units to metres;
+    ``clean=False`` keeps a BVH clip as it is (no floor grounding, no foot locking).
     """
     from humanise.errors import UserError
 
@@ -56,7 +57,7 @@ def load(path: str | Path, model: BodyModel | None = None, *, action: str | None
     if suffix == ".bvh":
         from humanise.motion.bvh import import_bvh
 
-        return import_bvh(path, model, scale=scale, action=action)
+        return import_bvh(path, model, scale=scale, action=action, clean=clean)
     from humanise.motion.amass import import_amass
 
     return import_amass(path, model, action=action)

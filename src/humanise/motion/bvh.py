@@ -68,7 +68,11 @@ class BvhClip:
 
     @property
     def fps(self) -> float:
-        return 1.0 / self.frame_time
+        """Frames per second; a whole number when the frame time is one written to a few
+        decimals (0.0333333 s is 30 fps, 0.008333 s is 120 fps)."""
+        fps = 1.0 / self.frame_time
+        whole = round(fps)
+        return float(whole) if whole > 0 and abs(fps - whole) < 1e-4 * fps else fps
 
 
 def read_bvh(path: str | Path) -> BvhClip:
@@ -323,12 +327,14 @@ def _leg_length(rest22: np.ndarray) -> float:
 
 def import_bvh(path: str | Path, model: BodyModel, *, betas: np.ndarray | None = None,
                scale: float | None = None, action: str | None = None,
-               fps: float = DEFAULT_FPS) -> Motion:
+               fps: float = DEFAULT_FPS, clean: bool = True) -> Motion:
     """A BVH clip retargeted onto ``model``, at ``fps``, its floor at z = 0.
 
     ``scale`` converts file units to metres; by default it makes the subject's leg (hip to
     ankle, rest pose) as long as the body model's, which also fits CMU's units (about
-    0.056 m). A leading converter T-pose frame is dropped.
+    0.056 m). A leading converter T-pose frame is dropped. ``clean`` (default) grounds the
+    feet on the floor and locks planted feet; ``clean=False`` keeps the file's motion as
+    it is (a clip ``humanise export`` wrote comes back joint for joint).
     """
     clip = read_bvh(path)
     joint_map = map_joints(clip, path)
@@ -356,7 +362,9 @@ def import_bvh(path: str | Path, model: BodyModel, *, betas: np.ndarray | None =
                       source={"format": "bvh", "file": Path(path).name, "scale": scale,
                               "source_fps": clip.fps, "dropped_tpose_frame": bool(start),
                               "source_frames": int(clip.values.shape[0])})
-    motion = lock_feet(ground_on_floor(resample(motion, fps), model), model)
+    motion = resample(motion, fps)
+    if clean:
+        motion = lock_feet(ground_on_floor(motion, model), model)
     if not motion.is_finite():  # a backstop: the checks above should make this unreachable
         raise UserError("the clip does not survive retargeting (non-finite result)", path)
     return motion

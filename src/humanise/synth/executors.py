@@ -160,5 +160,8 @@ class Ray:
 def executor(backend: str, workers: int, address: str | None = None
              ) -> Serial | LocalProcesses | Ray:
     if backend == "ray":
+        from humanise.extras import require
+
+        require("ray", "--backend ray")
         return Ray(workers, address)
     return LocalProcesses(workers) if workers > 1 else Serial()

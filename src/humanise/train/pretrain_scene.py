@@ -8,15 +8,15 @@ ignored), on the train split's scenes, each step seeing every scene of a batch r
 about the vertical through its centre. The val split is evaluated after every epoch, on
 points sampled once, unrotated.
 
-Output folder ``OUT``, each file written atomically:
+Output folder ``OUT`` (the weights and their JSON written atomically, the JSON last):
 
 - ``encoder.safetensors``: the encoder's state dict (float32 weights and BatchNorm
   statistics; the head is not kept);
 - ``encoder.json``: ``{"format": "humanise.scene_encoder", "version": 1, "scene":
   as_dict(config), "metrics": {"epochs": [...], "steps": n}, "seed", "sha256" (of the
   safetensors file), "command" (when given)}``, written last;
-- ``metrics.jsonl``: one line per logged step (``event: "step"``) and per epoch
-  (``event: "epoch"``), rewritten at every epoch's end.
+- ``metrics.jsonl``: one line per step (``event: "step"``, with the step's learning
+  rate) and per epoch (``event: "epoch"``), appended as they happen.
 
 Metrics (labelled val points only): accuracy = correct / labelled points; IoU of class c =
 TP / (TP + FP + FN); mIoU = the mean IoU over the classes present in the val ground truth.
@@ -47,6 +47,7 @@ from humanise.model.config import SceneEncoderConfig, as_dict
 from humanise.model.scene_encoder import build_scene_encoder, check_config
 from humanise.model.scene_encoder.segmentation import NUM_CLASSES, SegmentationHead
 from humanise.model.scene_points import ScenePoints, sample_scene_points
+from humanise.model.training_steps import MetricsLog, TrainingSteps
 from humanise.scene.types import Scene
 from humanise.versioned import read_versioned
 
@@ -159,8 +160,6 @@ def pretrain_scene(data: Path, out: Path, scene_cfg: SceneEncoderConfig, *, epoc
         UserError: ``data`` is not a dataset or has no train scene; CUDA is asked for but
             missing; ``out`` cannot be written.
     """
-    from tqdm import tqdm
-
     from humanise.data import open_dataset
 
     check_config(scene_cfg)
@@ -181,69 +180,61 @@ def pretrain_scene(data: Path, out: Path, scene_cfg: SceneEncoderConfig, *, epoc
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
         model = SceneSegmenter(scene_cfg).to(dev)
-    steps_per_epoch = math.ceil(len(train_ids) / batch_size)
-    total = epochs * steps_per_epoch if max_steps is None else min(max_steps,
-                                                                   epochs * steps_per_epoch)
-    optimizer = torch.optim.AdamW(model.parameters(), lr=lr)
-    schedule = torch.optim.lr_scheduler.LambdaLR(
-        optimizer, lambda step: 0.5 * (1.0 + math.cos(math.pi * min(step, total) / total)))
-
-    lines: list[dict[str, Any]] = []
+    budget = epochs * math.ceil(len(train_ids) / batch_size)
+    steps = TrainingSteps(torch.optim.AdamW(model.parameters(), lr=lr),
+                          budget if max_steps is None else min(max_steps, budget),
+                          schedule="cosine", desc="pretrain-scene", progress=progress)
+    metrics = MetricsLog(out / METRICS_FILE, fresh=True)
     epoch_metrics: list[dict[str, Any]] = []
-    step = 0
     started = time.perf_counter()
-    bar = tqdm(total=total, desc="pretrain-scene", unit="step", disable=not progress,
-               dynamic_ncols=True)
     try:
         for epoch in range(epochs):
-            order = np.random.default_rng([seed, epoch]).permutation(len(train_ids))
-            model.train()
             losses = []
+            model.train()
+            order = np.random.default_rng([seed, epoch]).permutation(len(train_ids))
             for first in range(0, len(order), batch_size):
-                if step >= total:
+                if steps.finished:
                     break
                 ids = [train_ids[i] for i in order[first:first + batch_size]]
                 batch = _train_batch(dataset.scene, ids, scene_cfg, seed, epoch, dev)
                 loss = segmentation_loss(model(batch["xyz"], batch["features"]),
                                          batch["labels"])
-                optimizer.zero_grad(set_to_none=True)
-                loss.backward()
-                optimizer.step()
-                schedule.step()
-                step += 1
-                losses.append(float(loss.detach()))
-                lines.append({"event": "step", "step": step, "epoch": epoch,
-                              "loss": losses[-1], "lr": schedule.get_last_lr()[0]})
-                bar.update(1)
-                bar.set_postfix(loss=f"{losses[-1]:.3f}")
+                losses.append(steps.take(loss, {"loss": f"{loss.item():.3f}"}))
+                metrics.write({"event": "step", "step": steps.done, "epoch": epoch,
+                               "loss": losses[-1], "lr": steps.lr})
             if not losses:
                 break
-            scores = evaluate(model, val_points, batch_size, dev)
-            record = {"epoch": epoch, "steps": step, "train_loss": float(np.mean(losses)),
-                      "val_accuracy": scores["accuracy"], "val_miou": scores["miou"]}
-            epoch_metrics.append(record)
-            lines.append({"event": "epoch", **record})
-            log.info("pretrain-scene epoch %d: loss %.4f, val accuracy %s, val mIoU %s",
-                     epoch, record["train_loss"], _fmt(scores["accuracy"]),
-                     _fmt(scores["miou"]))
-            write_text_atomic(out / METRICS_FILE,
-                              "".join(json.dumps(line) + "\n" for line in lines))
-            if step >= total:
+            epoch_metrics.append(_end_epoch(model, val_points, batch_size, dev, epoch,
+                                            steps.done, losses, metrics))
+            if steps.finished:
                 break
     finally:
-        bar.close()
+        steps.close()
 
     digest = save_encoder(out, model.encoder)
     meta: dict[str, Any] = {"format": FORMAT, "version": VERSION, "scene": as_dict(scene_cfg),
-                            "metrics": {"epochs": epoch_metrics, "steps": step},
+                            "metrics": {"epochs": epoch_metrics, "steps": steps.done},
                             "seed": seed, "sha256": digest}
     if command is not None:
         meta["command"] = command
     write_text_atomic(out / META_FILE, json.dumps(meta, indent=2) + "\n")
     last = epoch_metrics[-1]
-    return {"out": str(out), "steps": step, "epochs": len(epoch_metrics),
+    return {"out": str(out), "steps": steps.done, "epochs": len(epoch_metrics),
             "train_loss": last["train_loss"], "val_accuracy": last["val_accuracy"],
             "val_miou": last["val_miou"], "seconds": round(time.perf_counter() - started, 2)}
+
+
+def _end_epoch(model: SceneSegmenter, val_points: Sequence[ScenePoints], batch_size: int,
+               device: torch.device, epoch: int, steps: int, losses: list[float],
+               metrics: MetricsLog) -> dict[str, Any]:
+    """The epoch's record: its mean train loss and the val scores, logged."""
+    scores = evaluate(model, val_points, batch_size, device)
+    record = {"epoch": epoch, "steps": steps, "train_loss": float(np.mean(losses)),
+              "val_accuracy": scores["accuracy"], "val_miou": scores["miou"]}
+    metrics.write({"event": "epoch", **record})
+    log.info("pretrain-scene epoch %d: loss %.4f, val accuracy %s, val mIoU %s",
+             epoch, record["train_loss"], _fmt(scores["accuracy"]), _fmt(scores["miou"]))
+    return record
 
 
 def _train_batch(load: Callable[[str], Scene], ids: list[str], cfg: SceneEncoderConfig,

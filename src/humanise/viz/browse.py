@@ -1,20 +1,19 @@
 """Browsing a dataset's samples: filters by action and split, next and previous.
 
-The viewer reads a dataset through ``DatasetLike``: a sequence of records (mappings) with
-the keys of ``RECORD_KEYS`` and a ``scene(scene_id)`` method, which is what
+The viewer reads a dataset through ``DatasetLike``: a sequence of ``Record``s
+(``humanise.data.dataset``) and a ``scene(scene_id)`` method, which is what
 ``humanise.data.open_dataset(folder)`` returns. ``DatasetBrowser`` holds no GUI, so its
 logic is tested without a browser.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
-from humanise.data.format import RECORD_KEYS
+from humanise.data.dataset import Record
 from humanise.scene.types import Scene
 
-__all__ = ["ALL", "RECORD_KEYS", "DatasetBrowser", "DatasetLike"]
+__all__ = ["ALL", "DatasetBrowser", "DatasetLike"]
 
 ALL = "all"  # the filter value that keeps every action or split
 
@@ -25,7 +24,7 @@ class DatasetLike(Protocol):
 
     def __len__(self) -> int: ...
 
-    def __getitem__(self, index: int) -> Mapping[str, Any]: ...
+    def __getitem__(self, index: int) -> Record: ...
 
     def scene(self, scene_id: str) -> Scene: ...
 
@@ -45,8 +44,8 @@ class DatasetBrowser:
         listing = getattr(dataset, "metadata", None)
         records = listing() if callable(listing) else (dataset[i] for i in range(len(dataset)))
         for record in records:
-            self._meta.append((str(record["sample_id"]), str(record["split"]),
-                               str(record["action"])))
+            self._meta.append((str(record.sample_id), str(record.split),
+                               str(record.action)))
         self.action = ALL
         self.split = ALL
         self._indices: list[int] = list(range(len(self._meta)))
@@ -88,7 +87,7 @@ class DatasetBrowser:
         index = self.index
         return None if index is None else self._meta[index][0]
 
-    def current(self) -> Mapping[str, Any] | None:
+    def current(self) -> Record | None:
         index = self.index
         return None if index is None else self.dataset[index]
 
@@ -101,17 +100,17 @@ class DatasetBrowser:
                          if self.action in (ALL, a) and self.split in (ALL, s)]
         self._position = self._indices.index(keep) if keep in self._indices else 0
 
-    def next(self) -> Mapping[str, Any] | None:
+    def next(self) -> Record | None:
         if self._indices:
             self._position = (self._position + 1) % len(self._indices)
         return self.current()
 
-    def previous(self) -> Mapping[str, Any] | None:
+    def previous(self) -> Record | None:
         if self._indices:
             self._position = (self._position - 1) % len(self._indices)
         return self.current()
 
-    def goto(self, sample_id: str) -> Mapping[str, Any]:
+    def goto(self, sample_id: str) -> Record:
         """Move to the sample ``sample_id``, clearing the filters if they hide it."""
         ids = self.sample_ids
         if sample_id not in ids:

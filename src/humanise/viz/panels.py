@@ -21,11 +21,12 @@ import functools
 import html
 import threading
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 
+from humanise.data.dataset import Record
 from humanise.motion.types import Motion
 from humanise.scene.types import Scene, SceneObject
 from humanise.viz import colors as palette
@@ -407,17 +408,17 @@ class TimelinePanel:
                     position=self._offset(k), cast_shadow=False, receive_shadow=False))
 
 
-def _caption(record: Mapping[str, Any], browser: DatasetBrowser) -> str:
-    anchors = record.get("anchor_object_ids") or ()
+def _caption(record: Record, browser: DatasetBrowser) -> str:
+    anchors = record.anchor_object_ids
     lines = [
-        f"**{html.escape(str(record.get('text', '')))}**",
+        f"**{html.escape(record.text)}**",
         "",
-        f"sample `{html.escape(str(record.get('sample_id')))}` "
-        f"({browser.position + 1} / {len(browser)}), split {record.get('split')}, "
-        f"action {record.get('action')}",
+        f"sample `{html.escape(record.sample_id)}` "
+        f"({browser.position + 1} / {len(browser)}), split {record.split}, "
+        f"action {record.action}",
         "",
-        f"target {record.get('target_label')} ({record.get('target_object_id')}), "
-        f"relation {record.get('relation') or '-'}, anchors {list(anchors) or '-'}",
+        f"target {record.target_label} ({record.target_object_id}), "
+        f"relation {record.relation or '-'}, anchors {list(anchors) or '-'}",
     ]
     return "\n".join(lines)
 
@@ -481,7 +482,7 @@ class DatasetPanel:
             self._scenes = {scene_id: self.browser.dataset.scene(scene_id)}  # keep one
         return self._scenes[scene_id]
 
-    def show(self, record: Mapping[str, Any] | None) -> None:
+    def show(self, record: Record | None) -> None:
         app = self.app
         if record is None:
             self.status.content = "no sample passes the filters"
@@ -489,14 +490,12 @@ class DatasetPanel:
             app.set_highlight(Highlight())
             app.set_caption("")
             return
-        scene = self.scene(str(record["scene_id"]))
+        scene = self.scene(str(record.scene_id))
         if app.scene is not scene:
             app.set_scene(scene)
-        anchors = tuple(int(i) for i in (record.get("anchor_object_ids") or ()))
-        target = record.get("target_object_id")
-        app.set_highlight(Highlight(None if target is None else int(target), anchors,
-                                    record.get("relation")))
-        app.set_motions([(str(record["sample_id"]), record["motion"]), *self.extra_motions])
+        anchors = tuple(int(i) for i in record.anchor_object_ids)
+        app.set_highlight(Highlight(int(record.target_object_id), anchors, record.relation))
+        app.set_motions([(str(record.sample_id), record.motion), *self.extra_motions])
         app.set_caption(_caption(record, self.browser))
         self.status.content = (f"{self.browser.position + 1} / {len(self.browser)} "
                                f"(of {len(self.browser.dataset)})")
@@ -505,13 +504,16 @@ class DatasetPanel:
 def default_panels(browser: Any = None, extra_motions: Sequence[tuple[str, Motion]] = (),
                    start: str | None = None, generator: Any = None,
                    refine: bool = True) -> list[Panel]:
-    """The standard panels: scene, highlights, caption, timeline; dataset browsing when
+    """The standard panels: scene, highlights, caption, timeline, export; dataset browsing when
     ``browser`` (a ``humanise.viz.browse.DatasetBrowser``) is given, starting at sample
     ``start`` (default: the first), with ``extra_motions`` shown beside every sample; and
     generation from a sentence when ``generator`` (``humanise.model.generator.Generator``
     or anything with its ``generate``) is given, with ``extra_motions`` shown beside the
     generated ones (refined after decoding unless ``refine`` is False)."""
-    result: list[Panel] = [ScenePanel(), HighlightPanel(), CaptionPanel(), TimelinePanel()]
+    from humanise.viz.export_panel import ExportPanel
+
+    result: list[Panel] = [ScenePanel(), HighlightPanel(), CaptionPanel(), TimelinePanel(),
+                           ExportPanel()]
     if browser is not None:
         result.append(DatasetPanel(browser, extra_motions=extra_motions, start=start))
     if generator is not None:

@@ -278,10 +278,11 @@ def make_server(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,
                 label: str = "humanise") -> viser.ViserServer:
     """A viser server on ``host:port`` (the next free port if that one is taken; ``url``
     tells which)."""
-    try:
-        import viser
-    except ImportError as err:  # pragma: no cover - viser is a dependency
-        raise ImportError("the viewer needs viser: pip install 'viser==1.1.1'") from err
+    from humanise.extras import require
+
+    require("viewer", "the viewer")
+    import viser
+
     with contextlib.redirect_stdout(io.StringIO()):  # viser prints a banner; we log the URL
         server = viser.ViserServer(host=host, port=port, label=label, verbose=False)
     server.scene.set_up_direction("+z")
