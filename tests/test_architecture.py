@@ -115,3 +115,15 @@ def test_the_walk_sees_every_kind_of_import():
 def test_cycles_finds_a_circle():
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
     assert cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_no_function_in_the_model_training_or_evaluation_is_over_80_lines():
+    long = []
+    for layer in ("model", "train", "eval"):
+        for path in sorted((PACKAGE / layer).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text(), str(path))):
+                if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                    lines = (node.end_lineno or node.lineno) - node.lineno + 1
+                    if lines > 80:
+                        long.append(f"{path.relative_to(PACKAGE)}:{node.name} ({lines})")
+    assert not long, "split these: " + ", ".join(long)
