@@ -21,7 +21,7 @@ from typing import IO
 
 import numpy as np
 
-from humanise.errors import UserError
+from humanise.errors import UserError, WriteError
 
 MAX_ARRAY_BYTES = 1 << 30  # no file the tools read needs a larger array; larger is damage
 _NPY_MAGIC = b"\x93NUMPY"
@@ -40,7 +40,8 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 
     The temporary file keeps the target's suffix, so writers that pick a format from the
     suffix (``np.savez`` adds ``.npz``, image writers) behave as for the final name. An
-    ``OSError`` (a read-only folder, a full disk) becomes a ``UserError`` naming ``path``.
+    ``OSError`` (a read-only folder, a full disk) becomes a ``WriteError`` naming ``path``,
+    the cause and what to do; the temporary file is removed.
     """
     path = Path(path)
     tmp: Path | None = None
@@ -55,10 +56,11 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except OSError as error:
-        raise UserError(f"cannot write ({error.strerror or error})", path) from None
+        raise WriteError.of(error, path) from None
     finally:
         if tmp is not None and tmp.exists():
-            tmp.unlink()
+            with contextlib.suppress(OSError):
+                tmp.unlink()
 
 
 def check_writable_folder(path: str | Path) -> None:

@@ -78,7 +78,7 @@ def test_quick_demo_writes_every_promised_file(tmp_path, capsys):
     assert "[1/5] load the shipped model" in printed and "done in" in printed
     assert [s["stage"] for s in summary["stages"]][-1].startswith("evaluate")
     first = summary["scenes"][0]["sentences"][0]["motion"]
-    assert f"humanise view --scene procedural:14 --motion {first}" in printed
+    assert f"humanise view --scene procedural:1007 --motion {first}" in printed
 
 
 def test_full_demo_wiring_at_tiny_scale(tmp_path, capsys, monkeypatch):

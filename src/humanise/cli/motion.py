@@ -6,6 +6,7 @@ import argparse
 import json
 import math
 import re
+import sys
 from collections import Counter
 from pathlib import Path
 from typing import Any
@@ -134,7 +135,8 @@ def run_make(args: argparse.Namespace) -> int:
     actions = [args.action] if args.action else list(ACTIONS)
     jobs = [(a, s) for a in actions for s in range(args.seed, args.seed + args.library)]
     made = 0
-    for action, clip_seed in tqdm(jobs, desc="motion library", unit="clip"):
+    for action, clip_seed in tqdm(jobs, desc="motion library", unit="clip",
+                                  disable=not sys.stderr.isatty()):
         path = args.out / f"{action}_{clip_seed:05d}.npz"
         if path.exists():
             continue

@@ -64,8 +64,13 @@ class MetricsLog:
                             "has every row; pip install 'humanise[train]' for them)")
 
     def write(self, row: dict[str, Any]) -> None:
-        with open(self.path, "a") as f:
-            f.write(json.dumps(row) + "\n")
+        from humanise.errors import WriteError
+
+        try:
+            with open(self.path, "a") as f:
+                f.write(json.dumps(row) + "\n")
+        except OSError as error:
+            raise WriteError.of(error, self.path) from None
         if self._writer is not None:
             for key, value in row.items():
                 if key not in ("step", "epoch") and isinstance(value, (int, float)):

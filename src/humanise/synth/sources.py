@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 from tqdm import tqdm
 
 from humanise.data.format import motion_path, prepared_path, scene_path
-from humanise.errors import UserError
+from humanise.errors import UserError, WriteError
 from humanise.scene import SCANNET_MESH
 from humanise.scene.specs import procedural_seeds
 from humanise.synth.actions import REGISTRY
@@ -161,6 +161,8 @@ def _bad(kind: str, item: Item, err: Exception) -> dict:
     """A bad input's manifest entry. Readers raise ``UserError`` for what they recognise
     as malformed; anything else a file makes them do is recorded with its type, so one
     strange file does not sink a long run."""
+    if isinstance(err, WriteError):  # the output's fault, not the input's: stop the run
+        raise err
     reason = str(err) if isinstance(err, UserError) else f"{type(err).__name__}: {err}"
     if not isinstance(err, UserError):
         log.debug("%s %s failed", kind, item.origin, exc_info=err)
