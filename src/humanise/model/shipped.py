@@ -79,7 +79,7 @@ def export(run: str | Path, recognizer: str | Path, out: str | Path = FOLDER,
             tensors = {k: v.half() if v.is_floating_point() else v for k, v in tensors.items()}
         meta = {k: v for k, v in meta.items() if k not in ("format", "version", "weights_crc32")}
         meta["shipped"] = {"from": str(source / stem), "dtype": "float16" if half else "as saved"}
-        save(out / stem, tensors, meta)
+        save(out / stem, tensors, meta, keep_previous=False)
     return out
 
 
