@@ -19,6 +19,7 @@ import numpy as np
 from humanise.errors import UserError
 from humanise.eval import runner
 from humanise.eval.cases import file_cases, split_cases
+from humanise.eval.journal import Journal
 from humanise.eval.pool import CasePool
 from humanise.eval.table import markdown
 from humanise.io_utils import write_text_atomic
@@ -67,10 +68,12 @@ def evaluate(runs: list[Path], options: runner.EvalOptions, out: Path, *,
             raise UserError(f"no case of {', '.join(actions)}", cases_file)
         source = f"{cases_file} in {scene}"
 
+    journal = Journal(out.with_suffix(".journal"), _command(
+        runs, source, limit, options, recognizer or runs[0], cases_file))
     with contextlib.ExitStack() as stack:
         pool = (stack.enter_context(CasePool(workers, runs, recognizer or runs[0], device))
                 if workers > 1 else None)
-        truth = (runner.evaluate_data(cases, options, scorer, bodies, pool)
+        truth = (runner.evaluate_data(cases, options, scorer, bodies, pool, journal)
                  if data is not None else None)
         results = []
         for index, (generator, name, run) in enumerate(zip(generators, names, runs,
@@ -80,7 +83,7 @@ def evaluate(runs: list[Path], options: runner.EvalOptions, out: Path, *,
                                                   options.progress)
                      if data is not None else None)
             result = runner.evaluate_model(generator, mine, options, scorer, bodies, recon,
-                                           name, pool, index)
+                                           name, pool, index, journal)
             results.append({**result.figures, "checkpoint": str(run),
                             "checkpoint_step": generator.meta.get("state", {}).get("best_step"),
                             "fid": runner.frechet(result, truth) if truth is not None else None})
@@ -98,7 +101,28 @@ def evaluate(runs: list[Path], options: runner.EvalOptions, out: Path, *,
         "models": results, "data": None if truth is None else truth.figures,
     }
     _write(report, out)
+    journal.close()
     return report
+
+
+def _command(runs: list[Path], source: str, limit: int | None, options: runner.EvalOptions,
+             recognizer: Path, cases_file: Path | None) -> dict[str, Any]:
+    """What makes one evaluation command's figures: the runs' weights, the recogniser, the
+    cases and the options (not the worker count, which changes no figure)."""
+    from humanise.data.format import checksum
+
+    def weights(folder: Path, stem: str) -> str | None:
+        path = folder / f"{stem}.safetensors"
+        return checksum(path) if path.is_file() else None
+
+    return {"runs": [[str(r), weights(r, "model")] for r in runs],
+            "recognizer": [str(recognizer), weights(recognizer, "recognizer")],
+            "cases": source, "cases_file": None if cases_file is None else
+            checksum(cases_file), "limit": limit,
+            "options": {"samples": options.samples, "apd_samples": options.apd_samples,
+                        "plausibility_samples": options.plausibility_samples,
+                        "baseline": options.baseline, "seed": options.seed,
+                        "refine": options.refine}}
 
 
 def _names(runs: list[Path]) -> list[str]:

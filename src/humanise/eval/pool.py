@@ -36,7 +36,7 @@ class CasePool:
                       None if recognizer is None else str(recognizer), device))
 
     def figures(self, run_index: int | None, cases: list[EvalCase], options: Any,
-                done: Callable[[int], Any] | None = None) -> tuple[dict, dict]:
+                done: Callable[[dict, dict], Any] | None = None) -> tuple[dict, dict]:
         from concurrent.futures import as_completed
         from concurrent.futures.process import BrokenProcessPool
 
@@ -50,7 +50,7 @@ class CasePool:
                 per_case.update(figures)
                 features.update(feats)
                 if done is not None:
-                    done(tasks[future])
+                    done(figures, feats)
         except BrokenProcessPool:
             raise UserError("an evaluation worker died (out of memory?); run again with "
                             "fewer --workers") from None

@@ -189,22 +189,21 @@ class Results:
 def evaluate_model(generator: Any, cases: list[EvalCase], options: EvalOptions,
                    recognizer: Any = None, bodies: Bodies | None = None,
                    reconstruction: dict[str, dict[str, float]] | None = None,
-                   name: str = "model", pool: Any = None, run_index: int = 0
-                   ) -> Results:
+                   name: str = "model", pool: Any = None, run_index: int = 0,
+                   journal: Any = None) -> Results:
     """Every generation figure of one model (see the module doc) and, given
     ``reconstruction`` (per-case errors of ``reconstruction_errors``), those too. With a
     ``pool`` (``eval.pool.CasePool``) the cases run in its workers, whose run
-    ``run_index`` is this generator."""
+    ``run_index`` is this generator; with a ``journal`` (``eval.journal.Journal``) the
+    cases it holds are not computed again and each new one goes into it."""
     _check_baseline(generator, options.baseline, name)
     start = time.perf_counter()
-    bar = tqdm(total=len(cases), desc=f"eval {name}", unit="case",
-               disable=not options.progress)
-    if pool is None:
-        per_case, features = model_figures(generator, cases, options, recognizer,
-                                           bodies or Bodies(), bar.update)
-    else:
-        per_case, features = pool.figures(run_index, cases, options, bar.update)
-    bar.close()
+    per_case, features = _cases(cases, f"model{run_index}", f"eval {name}", options,
+                                journal, lambda todo, done: (
+                                    model_figures(generator, todo, options, recognizer,
+                                                  bodies or Bodies(), done)
+                                    if pool is None else
+                                    pool.figures(run_index, todo, options, done)))
     for case_id, figures in per_case.items():
         if reconstruction is not None and case_id in reconstruction:
             figures.update(reconstruction[case_id])
@@ -213,9 +212,32 @@ def evaluate_model(generator: Any, cases: list[EvalCase], options: EvalOptions,
                     **summarise(cases, per_case, features)}, _ordered(cases, features))
 
 
+def _cases(cases: list[EvalCase], row: str, label: str, options: EvalOptions, journal: Any,
+           compute: Any) -> Figures:
+    """The figures of ``cases``: those in the journal read back, the others computed by
+    ``compute(todo, done)`` (which calls ``done(figures, features)`` as cases finish)."""
+    per_case, features = journal.load(row) if journal is not None else ({}, {})
+    todo = [c for c in cases if c.case_id not in per_case]
+    bar = tqdm(total=len(cases), initial=len(cases) - len(todo), desc=label, unit="case",
+               disable=not options.progress)
+
+    def done(figures: dict, feats: dict) -> None:
+        if journal is not None:
+            journal.add(row, figures, feats)
+        bar.update(len(figures))
+
+    new_cases, new_features = compute(todo, done) if todo else ({}, {})
+    bar.close()
+    wanted = {c.case_id for c in cases}
+    per_case = {k: v for k, v in {**per_case, **new_cases}.items() if k in wanted}
+    features = {k: v for k, v in {**features, **new_features}.items() if k in wanted}
+    return per_case, features
+
+
 def model_figures(generator: Any, cases: list[EvalCase], options: EvalOptions,
                   recognizer: Any, bodies: Bodies, done: Any = None) -> Figures:
-    """The per-case figures of the generator's samples; ``done(1)`` after each case."""
+    """The per-case figures of the generator's samples; ``done(figures, features)`` with
+    each case's after it."""
     k = max(options.samples, options.apd_samples)
     takes = tuple(getattr(generator, "takes", ()))
     per_case: dict[str, dict[str, float]] = {}
@@ -242,7 +264,7 @@ def model_figures(generator: Any, cases: list[EvalCase], options: EvalOptions,
         if feats is not None:
             features[case.case_id] = feats
         if done is not None:
-            done(1)
+            done({case.case_id: figures}, {} if feats is None else {case.case_id: feats})
     return per_case, features
 
 
@@ -285,24 +307,24 @@ def _target_points(case: EvalCase) -> np.ndarray:
 
 
 def evaluate_data(cases: list[EvalCase], options: EvalOptions, recognizer: Any = None,
-                  bodies: Bodies | None = None, pool: Any = None) -> Results:
+                  bodies: Bodies | None = None, pool: Any = None,
+                  journal: Any = None) -> Results:
     """The same figures for the cases' ground-truth clips (one sample each; no APD)."""
     truthful = [c for c in cases if c.truth is not None]
-    bar = tqdm(total=len(truthful), desc="eval data", unit="case",
-               disable=not options.progress)
-    if pool is None:
-        per_case, features = data_figures(truthful, options, recognizer, bodies or Bodies(),
-                                          bar.update)
-    else:
-        per_case, features = pool.figures(None, truthful, options, bar.update)
-    bar.close()
+    per_case, features = _cases(truthful, "data", "eval data", options, journal,
+                                lambda todo, done: (
+                                    data_figures(todo, options, recognizer,
+                                                 bodies or Bodies(), done)
+                                    if pool is None else pool.figures(None, todo, options,
+                                                                      done)))
     return Results({"name": "test data", "cases": len(truthful),
                     **summarise(truthful, per_case, features)}, _ordered(truthful, features))
 
 
 def data_figures(cases: list[EvalCase], options: EvalOptions, recognizer: Any,
                  bodies: Bodies, done: Any = None) -> Figures:
-    """The per-case figures of the ground-truth clips; ``done(1)`` after each case."""
+    """The per-case figures of the ground-truth clips; ``done(figures, features)`` with
+    each case's after it."""
     one = dataclasses.replace(options, samples=1, apd_samples=1, plausibility_samples=1)
     per_case, features = {}, {}
     for case, tree in _with_trees(cases):
@@ -314,7 +336,7 @@ def data_figures(cases: list[EvalCase], options: EvalOptions, recognizer: Any,
         if feats is not None:
             features[case.case_id] = feats
         if done is not None:
-            done(1)
+            done({case.case_id: figures}, {} if feats is None else {case.case_id: feats})
     return per_case, features
 
 
