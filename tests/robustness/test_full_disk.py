@@ -76,7 +76,32 @@ def test_synthesis_on_a_full_disk_stops_and_resumes_after_space_is_freed(disk, c
     assert sum(written["accepted"].values()) > 0
 
 
-def test_every_writing_command_on_a_full_disk_is_one_line(disk, bases, capsys):
+def _model_commands(bases, out: Path, scratch: Path) -> list[tuple[str, list[str]]]:
+    """The commands that write what a model makes (with the shipped checkpoint)."""
+    from humanise.model import shipped
+
+    if not shipped.available():
+        return []
+    return [
+        ("generate", ["generate", "--scene", str(bases.scene), "--text", "walk to the desk",
+                      "--anyway", "-k", "1", "--frames", "20", "--out", str(out / "g.npz")]),
+        ("export", ["export", str(bases.motion), "--out", str(out / "m.glb")]),
+        ("eval", ["eval", "--checkpoint", str(shipped.FOLDER), "--cases",
+                  str(_one_case(bases, scratch)), "--scene", str(bases.scene),
+                  "--samples", "1", "--apd-samples", "1", "--plausibility-samples", "1",
+                  "--no-refine", "--no-progress", "--out", str(out / "e.json")]),
+    ]
+
+
+def _one_case(bases, folder: Path) -> Path:
+    from tests.robustness.test_newer_inputs import _base_cases
+
+    path = folder / "one_case.json"
+    path.write_text(json.dumps(_base_cases(bases.scene)))
+    return path
+
+
+def test_every_writing_command_on_a_full_disk_is_one_line(disk, bases, capsys, tmp_path):
     mount, _ = disk
     _fill(mount)
     cases = []
@@ -84,6 +109,9 @@ def test_every_writing_command_on_a_full_disk_is_one_line(disk, bases, capsys):
         target = mount / ("out" if kind == "folder" else f"out{kind}")
         cases.append(Case("full disk", name, _command_for(bases, name, str(target)), NO_SPACE,
                           must_reject=True, outputs=mount / "out"))
+    for name, argv in _model_commands(bases, mount / "out", tmp_path):
+        cases.append(Case("full disk", name, argv, NO_SPACE, must_reject=True,
+                          outputs=mount / "out"))
     check_all(cases, capsys)
     assert [p.name for p in mount.rglob("*") if p.is_file()] == ["filler"]
 
