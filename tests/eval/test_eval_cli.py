@@ -47,8 +47,9 @@ def test_eval_writes_table_2_for_two_runs(scored_run, tiny_dataset, tmp_path, ca
     assert first["overall"] == pytest.approx(second["overall"])
     overall = first["overall"]
     for key, *_ in COLUMNS:
-        if key != "fid":
+        if key not in ("fid", "grounding_correct"):  # grounding: object-grounded runs only
             assert key in overall, key
+    assert "grounding_correct" not in overall  # the tiny run grounds on tokens
     assert first["fid"] is not None and first["fid"] >= 0
     assert 0 <= overall["success"] <= 1 and overall["goal_distance_m"] >= 0
     assert overall["apd_m"] > 0  # a prior's samples differ
@@ -95,7 +96,7 @@ def test_cases_file_in_an_unseen_scene(scored_run, tiny_dataset, tmp_path):
                    "target": target.label, "target_id": target.id}]}))
     out = tmp_path / "room.json"
     assert _eval("--checkpoint", str(scored_run), "--cases", str(cases), "--scene",
-                 str(tiny_dataset / "scenes" / f"{record['scene_id']}.npz"),
+                 str(tiny_dataset / "scenes" / f"{record.scene_id}.npz"),
                  "--out", str(out)) == 0
     report = json.loads(out.read_text())
     assert report["cases"] == 1 and report["data"] is None
@@ -164,7 +165,7 @@ def test_export_ships_a_run_in_half_precision(scored_run, tiny_dataset, tmp_path
     size = (out / "model.safetensors").stat().st_size
     assert size < 0.6 * (scored_run / "model.safetensors").stat().st_size
     dataset = open_dataset(tiny_dataset)
-    scene = dataset.scene(dataset.metadata()[0]["scene_id"])
+    scene = dataset.scene(dataset.metadata()[0].scene_id)
     # the decoders compared, whatever the room holds
     full = Generator.from_checkpoint(scored_run).generate(scene, "sit on the bed", k=2,
                                                           frames=20, seed=3, anyway=True,

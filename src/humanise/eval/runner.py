@@ -228,10 +228,10 @@ def _cases(cases: list[EvalCase], row: str, label: str, options: EvalOptions, jo
 
     new_cases, new_features = compute(todo, done) if todo else ({}, {})
     bar.close()
-    wanted = {c.case_id for c in cases}
-    per_case = {k: v for k, v in {**per_case, **new_cases}.items() if k in wanted}
-    features = {k: v for k, v in {**features, **new_features}.items() if k in wanted}
-    return per_case, features
+    per_case, features = {**per_case, **new_cases}, {**features, **new_features}
+    order = [c.case_id for c in cases]  # the cases' order, whoever finished first
+    return ({k: per_case[k] for k in order if k in per_case},
+            {k: features[k] for k in order if k in features})
 
 
 def model_figures(generator: Any, cases: list[EvalCase], options: EvalOptions,
