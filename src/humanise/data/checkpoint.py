@@ -7,8 +7,9 @@ means the pair is whole.
 
 A save over an existing whole pair first keeps it as ``STEM.prev.*`` (hard links: no
 copy), then replaces the tensors and the JSON, each atomically. A process killed between
-the two leaves ``STEM.*`` mismatched and ``STEM.prev.*`` whole, and ``load`` falls back to
-the previous pair, saying so: a kill never costs more than the save it interrupted.
+the two leaves ``STEM.*`` mismatched (new tensors, the previous JSON) and ``STEM.prev.*``
+whole, and ``load`` falls back to the previous pair, saying so: a kill never costs more
+than the save it interrupted. A pair damaged any other way is refused as before.
 
 A run folder holds ``model.*`` (the best weights by the val loss; what ``generate`` and
 ``eval`` load), ``last.*`` (the resumable state: weights, Adam's state, random state and
@@ -82,6 +83,20 @@ def _whole(stem: Path) -> bool:
         return False
 
 
+def _interrupted(stem: Path) -> bool:
+    """Whether ``stem`` looks like a save killed between its files: its JSON still the
+    previous pair's (the two are one file until the save's JSON replaces it) and its
+    tensors another save's. A pair damaged any other way is not mended silently."""
+    weights, meta_path = _files(stem)
+    _, previous_meta = _files(previous(stem))
+    try:
+        return (meta_path.read_bytes() == previous_meta.read_bytes() and weights.is_file()
+                and json.loads(meta_path.read_text()).get("weights_crc32")
+                != checksum(weights))
+    except (OSError, ValueError, UnicodeDecodeError):
+        return False
+
+
 def _keep_as_previous(stem: Path) -> None:
     """Hard-link the whole pair ``stem`` as ``STEM.prev`` (each link made beside its target
     and renamed onto it, the JSON last)."""
@@ -106,7 +121,7 @@ def load(stem: Path, kind: str | None = None) -> tuple[dict[str, Tensor], dict[s
     try:
         return _load(stem, kind)
     except UserError:
-        if not _whole(previous(stem)):
+        if not (_interrupted(stem) and _whole(previous(stem))):
             raise
         log.warning("%s: interrupted save; loading the previous checkpoint %s", stem,
                     previous(stem))
