@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from humanise.errors import UserError
 from humanise.io_utils import read_npz, write_npz, write_text_atomic
 
 log = logging.getLogger(__name__)
@@ -46,7 +47,11 @@ class Journal:
         elif self.folder.exists():
             shutil.rmtree(self.folder)
         if not self.folder.exists():
-            write_text_atomic(written, json.dumps(self.command, indent=1, sort_keys=True))
+            try:
+                write_text_atomic(written, json.dumps(self.command, indent=1, sort_keys=True))
+            except UserError:  # a full disk, say: leave no empty journal behind
+                shutil.rmtree(self.folder, ignore_errors=True)
+                raise
 
     def _path(self, row: str, case_id: str) -> Path:
         return self.folder / row / f"{hashlib.sha1(case_id.encode()).hexdigest()[:20]}.npz"
