@@ -47,11 +47,16 @@ def same_dataset(a, b) -> None:
     da, db = open_dataset(a), open_dataset(b)
     assert len(da) == len(db) > 0
     for x, y in zip(da, db, strict=True):
-        assert {k: v for k, v in x.items() if k not in ("motion", "T_scene_motion")} == {
-            k: v for k, v in y.items() if k not in ("motion", "T_scene_motion")}
-        np.testing.assert_array_equal(x["T_scene_motion"], y["T_scene_motion"])
-        np.testing.assert_array_equal(x["motion"].body_pose, y["motion"].body_pose)
-        np.testing.assert_array_equal(x["motion"].trans, y["motion"].trans)
+        assert _entry(x) == _entry(y)
+        np.testing.assert_array_equal(x.T_scene_motion, y.T_scene_motion)
+        np.testing.assert_array_equal(x.motion.body_pose, y.motion.body_pose)
+        np.testing.assert_array_equal(x.motion.trans, y.motion.trans)
+
+
+def _entry(record) -> dict:
+    """A record's fields but its arrays (the sample and its split)."""
+    return {f.name: getattr(record, f.name) for f in dataclasses.fields(record)
+            if f.name not in ("motion", "T_scene_motion")}
 
 
 def test_records_have_the_documented_keys_and_scene_splits(reference):

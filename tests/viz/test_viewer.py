@@ -198,7 +198,7 @@ def test_dataset_panel_browses_samples(make_app, small_scene, anny_model):
     app.build()
     data_panel = next(p for p in app.panels if isinstance(p, panels.DatasetPanel))
     assert app.tracks[0].name == "s0" and "walk to the" in app.caption
-    assert app.highlight.target_id == records[0]["target_object_id"]
+    assert app.highlight.target_id == records[0].target_object_id
     data_panel.next_button.value = True  # a click
     assert app.tracks[0].name == "s1" and app.num_frames == 25
     data_panel.action.value = "walk"
@@ -238,7 +238,7 @@ def test_view_command_opens_a_dataset_at_a_sample(monkeypatch, tmp_path, small_s
         assert url(app.server).startswith("http://127.0.0.1:")
         assert app.scene is small_scene and [t.name for t in app.tracks] == ["s4"]
         assert "sit to the" in app.caption
-        assert app.highlight.anchor_ids == tuple(records[4]["anchor_object_ids"])
+        assert app.highlight.anchor_ids == tuple(records[4].anchor_object_ids)
     finally:
         app.stop()
 
