@@ -71,17 +71,17 @@ def test_workers_give_the_serial_figures(scored_run, tiny_dataset, tmp_path):
     (the seed is the case's, whoever computes it)."""
     serial, pooled = tmp_path / "serial.json", tmp_path / "pooled.json"
     for out, workers in ((serial, "1"), (pooled, "2")):
+        # without refinement: its optimisation runs on one torch thread in a worker and
+        # two here, and its float sums differ in the last bits (docs/metrics.md)
         assert _eval("--checkpoint", str(scored_run), "--data", str(tiny_dataset),
-                     "--workers", workers, "--out", str(out)) == 0
+                     "--workers", workers, "--no-refine", "--out", str(out)) == 0
     one, two = (json.loads(p.read_text()) for p in (serial, pooled))
     assert two["options"]["workers"] == 2
     for a, b in ((one["models"][0], two["models"][0]), (one["data"], two["data"])):
         assert list(a["per_case"]) == list(b["per_case"])  # the cases' order is kept
         for case_id, figures in a["per_case"].items():
-            # refinement optimises with one torch thread in a worker and two here: the
-            # float sums differ in their last bits, the figures by ~1e-4 relative at most
-            assert b["per_case"][case_id] == pytest.approx(figures, rel=2e-4, abs=1e-6)
-        assert b["overall"] == pytest.approx(a["overall"], rel=2e-4, abs=1e-6)
+            assert b["per_case"][case_id] == pytest.approx(figures, rel=1e-5, abs=1e-6)
+        assert b["overall"] == pytest.approx(a["overall"], rel=1e-5, abs=1e-6)
 
 
 def test_cases_file_in_an_unseen_scene(scored_run, tiny_dataset, tmp_path):

@@ -7,17 +7,14 @@ import time
 
 import pytest
 
-from humanise.motion import save_motions
 from humanise.viz.export_panel import ExportPanel
 from humanise.viz.panels import default_panels
-from humanise.viz.viewer import ViewerApp, make_server
+from humanise.viz.viewer import ViewerApp, make_server, url
 from tests.export.gltf_reader import read_glb
-from tests.viz.conftest import walking_motion
 from tests.viz.test_viewer import (
     find_chromium,
     free_port,
     open_page,
-    viewer_process,
     wait_for_text,
 )
 
@@ -50,25 +47,29 @@ def test_smplx_of_an_anny_motion_and_no_motion_are_refused_in_the_status(make_ap
     assert "smplx body backend" in panel.status.content
 
 
-def test_download_in_the_browser(tmp_path, anny_model):
-    """``humanise view`` in headless Chromium: a click on Download saves the GLB of the
-    shown motion in the browser's download folder."""
+def test_download_in_the_browser(tmp_path, anny_model, small_scene, walk):
+    """A viewer in headless Chromium: a click on Download saves the GLB of the shown motion
+    in the browser's download folder."""
     chromium = find_chromium()
-    motion = tmp_path / "walk.npz"
-    save_motions([walking_motion(anny_model)], motion)
     downloads = tmp_path / "downloads"
     downloads.mkdir()
-    with viewer_process(tmp_path, "--scene", "procedural:3", "--motion", str(motion),
-                        "--mesh", "proxy") as port, \
-            open_page(chromium, tmp_path / "profile") as page:
-        page("Browser.setDownloadBehavior", behavior="allow", downloadPath=str(downloads))
-        page("Page.navigate", url=f"http://127.0.0.1:{port}/")
-        wait_for_text(page, ("Export", "Download"))
-        page.click_button("Download")
-        deadline = time.monotonic() + 120
-        while not list(downloads.glob("*.glb")) and time.monotonic() < deadline:
-            time.sleep(0.5)
-        (saved,) = downloads.glob("*.glb")
+    panel_list = [p for p in default_panels() if not isinstance(p, ExportPanel)]
+    app = ViewerApp(make_server("127.0.0.1", free_port()), [*panel_list, ExportPanel(True)],
+                    lod="proxy", model_loader=lambda backend: anny_model).build()
+    try:
+        app.set_scene(small_scene)
+        app.set_motions([("walk", walk)])
+        with open_page(chromium, tmp_path / "profile") as page:
+            page("Browser.setDownloadBehavior", behavior="allow", downloadPath=str(downloads))
+            page("Page.navigate", url=url(app.server))
+            wait_for_text(page, ("Export", "Download"))
+            page.click_button("Download")
+            deadline = time.monotonic() + 120
+            while not list(downloads.glob("*.glb")) and time.monotonic() < deadline:
+                time.sleep(0.5)
+            (saved,) = downloads.glob("*.glb")
+    finally:
+        app.stop()
     document, _ = read_glb(saved)
     assert document["asset"]["generator"] == "humanise export"
     assert len(document["animations"][0]["channels"]) > 22

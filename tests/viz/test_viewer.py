@@ -217,7 +217,6 @@ def test_view_command_opens_a_dataset_at_a_sample(monkeypatch, tmp_path, small_s
     """``humanise view --data DIR --sample ID`` reads the folder with
     ``humanise.data.open_dataset`` (faked here with an in-memory dataset)."""
     import argparse
-    import types
 
     from humanise.cli.view import build_app
 
@@ -228,8 +227,9 @@ def test_view_command_opens_a_dataset_at_a_sample(monkeypatch, tmp_path, small_s
         opened.append(folder)
         return MemoryDataset(records, {"room0": small_scene})
 
-    monkeypatch.setitem(sys.modules, "humanise.data",
-                        types.SimpleNamespace(open_dataset=open_dataset))
+    import humanise.data
+
+    monkeypatch.setattr(humanise.data, "open_dataset", open_dataset)
     args = argparse.Namespace(scene=None, motion=[], data=tmp_path, sample="s4",
                               host="127.0.0.1", port=free_port(), mesh="proxy")
     app = build_app(args)
@@ -304,6 +304,23 @@ class DevTools:
         }})()""")
         assert focused, f"no text input labelled {label!r}"
         self("Input.insertText", text=text)
+
+    def click_text(self, text: str) -> None:
+        """A left mouse click in the middle of the innermost element that says ``text``
+        (a folder's title, say)."""
+        where = self.evaluate(f"""(() => {{
+            const all = [...document.querySelectorAll('body *')]
+                .filter(e => e.textContent.trim() === {json.dumps(text)});
+            const inner = all.find(e => ![...e.children].some(c => all.includes(c)));
+            if (!inner) return null;
+            inner.scrollIntoView({{block: 'center'}});
+            const r = inner.getBoundingClientRect();
+            return [r.x + r.width / 2, r.y + r.height / 2];
+        }})()""")
+        assert where, f"nothing says {text!r}"
+        for kind in ("mousePressed", "mouseReleased"):
+            self("Input.dispatchMouseEvent", type=kind, x=where[0], y=where[1],
+                 button="left", clickCount=1)
 
     def click_button(self, label: str) -> None:
         """A left mouse click in the middle of the button that says ``label``."""

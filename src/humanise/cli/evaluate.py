@@ -66,7 +66,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--workers", type=int_range(1, 64), default=1, metavar="N",
                         help="worker processes that share the cases out, one core each "
                              "(default 1: this process); the figures do not depend on it "
-                             "(with refinement, to within its float rounding: ~1e-4)")
+                             "(with refinement, only to within its float rounding)")
     parser.add_argument("--out", type=output_file(".json"), required=True,
                         metavar="OUT.json")
     parser.add_argument("--no-refine", action="store_true",

@@ -8,10 +8,12 @@ logic is tested without a browser.
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
-from humanise.data.dataset import Record
 from humanise.scene.types import Scene
+
+if TYPE_CHECKING:
+    from humanise.data.dataset import Record
 
 __all__ = ["ALL", "DatasetBrowser", "DatasetLike"]
 

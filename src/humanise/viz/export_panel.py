@@ -23,13 +23,14 @@ FORMATS = {"GLB with the scene": ("gltf", ".glb", True), "GLB": ("gltf", ".glb",
 class ExportPanel:
     """A motion menu (the tracks shown), a format menu and a Download button."""
 
-    def __init__(self) -> None:
+    def __init__(self, expanded: bool = False) -> None:
+        self.expanded = expanded  # folded by default: the last and least used box
         self._lock = threading.Lock()
 
     def build(self, app: ViewerApp) -> None:
         self.app = app
         gui = app.gui
-        with gui.add_folder("Export"):
+        with gui.add_folder("Export", expand_by_default=self.expanded):
             self.motion = gui.add_dropdown("Motion", ("-",), initial_value="-")
             self.format = gui.add_dropdown("Format", tuple(FORMATS), initial_value="GLB")
             self.button = gui.add_button("Download")

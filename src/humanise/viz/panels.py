@@ -22,17 +22,19 @@ import html
 import threading
 import time
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from humanise.data.dataset import Record
 from humanise.motion.types import Motion
 from humanise.scene.types import Scene, SceneObject
 from humanise.viz import colors as palette
 from humanise.viz.browse import ALL, DatasetBrowser
 from humanise.viz.opening import display_subset, opening_view
 from humanise.viz.viewer import Highlight, Panel, ViewerApp
+
+if TYPE_CHECKING:
+    from humanise.data.dataset import Record
 
 OWN_COLORS = "own colours"
 CLASS_COLORS = "by class"
