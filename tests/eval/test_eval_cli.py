@@ -12,16 +12,6 @@ from humanise.cli.main import main
 from humanise.eval.table import COLUMNS
 
 
-@pytest.fixture(scope="module")
-def scored_run(tiny_run, tiny_dataset, tmp_path_factory):
-    """A copy of the tiny run with an action recogniser beside its weights."""
-    run = tmp_path_factory.mktemp("scored") / "run"
-    shutil.copytree(tiny_run, run)
-    assert main(["train-recognizer", "--data", str(tiny_dataset), "--out", str(run),
-                 "--epochs", "2", "--no-progress"]) == 0
-    return run
-
-
 def _eval(*args: str) -> int:
     return main(["eval", "--no-progress", "--samples", "2", "--apd-samples", "3",
                  "--plausibility-samples", "1", *args])

@@ -6,27 +6,15 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
 import time
 
-import pytest
-
 from humanise.cli.main import main
 
 OPTIONS = ["--samples", "2", "--apd-samples", "2", "--plausibility-samples", "1",
            "--no-progress", "--split", "val", "--limit", "4", "--no-refine"]
-
-
-@pytest.fixture(scope="module")
-def scored_run(tiny_run, tiny_dataset, tmp_path_factory):
-    run = tmp_path_factory.mktemp("resume") / "run"
-    shutil.copytree(tiny_run, run)
-    assert main(["train-recognizer", "--data", str(tiny_dataset), "--out", str(run),
-                 "--epochs", "2", "--no-progress"]) == 0
-    return run
 
 
 def _without_timings(value):

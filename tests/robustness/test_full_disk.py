@@ -14,7 +14,7 @@ import pytest
 
 from humanise.cli.main import main
 from tests.robustness.harness import Case, check_all
-from tests.robustness.test_cli_corpus import _writing_commands
+from tests.robustness.test_cli_corpus import _command, _writing_commands
 
 NO_SPACE = "no space left on device"
 
@@ -107,7 +107,7 @@ def test_every_writing_command_on_a_full_disk_is_one_line(disk, bases, capsys, t
     cases = []
     for name, _, kind in _writing_commands(bases, ""):
         target = mount / ("out" if kind == "folder" else f"out{kind}")
-        cases.append(Case("full disk", name, _command_for(bases, name, str(target)), NO_SPACE,
+        cases.append(Case("full disk", name, _command(bases, name, str(target)), NO_SPACE,
                           must_reject=True, outputs=mount / "out"))
     for name, argv in _model_commands(bases, mount / "out", tmp_path):
         cases.append(Case("full disk", name, argv, NO_SPACE, must_reject=True,
@@ -132,7 +132,3 @@ def test_training_on_a_full_disk_keeps_the_last_checkpoint(disk, tiny_dataset, c
     assert status == 2 and len(errors) == 1 and NO_SPACE in errors[0]
     _, meta = checkpoint.load(run / "last", kind="resume")  # the last good one loads
     assert meta["state"]["step"] == 2
-
-
-def _command_for(bases, name: str, out: str) -> list[str]:
-    return next(argv for n, argv, _ in _writing_commands(bases, out) if n == name)

@@ -308,31 +308,28 @@ class DevTools:
     def click_text(self, text: str) -> None:
         """A left mouse click in the middle of the innermost element that says ``text``
         (a folder's title, say)."""
-        where = self.evaluate(f"""(() => {{
+        self._click(f"""(() => {{
             const all = [...document.querySelectorAll('body *')]
                 .filter(e => e.textContent.trim() === {json.dumps(text)});
-            const inner = all.find(e => ![...e.children].some(c => all.includes(c)));
-            if (!inner) return null;
-            inner.scrollIntoView({{block: 'center'}});
-            const r = inner.getBoundingClientRect();
-            return [r.x + r.width / 2, r.y + r.height / 2];
-        }})()""")
-        assert where, f"nothing says {text!r}"
-        for kind in ("mousePressed", "mouseReleased"):
-            self("Input.dispatchMouseEvent", type=kind, x=where[0], y=where[1],
-                 button="left", clickCount=1)
+            return all.find(e => ![...e.children].some(c => all.includes(c)));
+        }})()""", f"nothing says {text!r}")
 
     def click_button(self, label: str) -> None:
         """A left mouse click in the middle of the button that says ``label``."""
+        self._click(f"""[...document.querySelectorAll('button')]
+            .find(b => b.textContent.trim() === {json.dumps(label)})""", f"no button {label!r}")
+
+    def _click(self, element: str, missing: str) -> None:
+        """A left mouse click in the middle of the element the JavaScript ``element``
+        finds (scrolled into view first)."""
         where = self.evaluate(f"""(() => {{
-            const button = [...document.querySelectorAll('button')]
-                .find(b => b.textContent.trim() === {json.dumps(label)});
-            if (!button) return null;
-            button.scrollIntoView({{block: 'center'}});
-            const r = button.getBoundingClientRect();
+            const found = {element};
+            if (!found) return null;
+            found.scrollIntoView({{block: 'center'}});
+            const r = found.getBoundingClientRect();
             return [r.x + r.width / 2, r.y + r.height / 2];
         }})()""")
-        assert where, f"no button {label!r}"
+        assert where, missing
         for kind in ("mousePressed", "mouseReleased"):
             self("Input.dispatchMouseEvent", type=kind, x=where[0], y=where[1],
                  button="left", clickCount=1)
