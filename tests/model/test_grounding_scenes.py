@@ -44,20 +44,14 @@ def chosen_id(generator, scene, text: str) -> int:
     return result.target_object.id
 
 
-# Measured with the shipped object-grounded model (docs/results.md): between two identical
-# stools it picks the one on the +x side whatever the bookshelf's side, so "closest to"
-# holds only one way round; and a stool that lost its label loses to the labelled one.
-# strict: the day the model gets these right, the marks must go.
-NEAR_LEFT = pytest.mark.xfail(strict=True, reason="the shipped model picks the +x stool "
-                              "whatever the bookshelf's side (issue #20, docs/results.md)")
-
-
-@pytest.mark.parametrize("shelf_side", [pytest.param(-1.0, marks=NEAR_LEFT), 1.0])
-def test_the_stool_closest_to_the_bookshelf(generator, shelf_side):
+@pytest.mark.parametrize("shelf_side", [-1.0, 1.0])
+@pytest.mark.parametrize("relation", ["closest to", "farthest from"])
+def test_the_stool_closest_to_the_bookshelf(generator, shelf_side, relation):
     scene = two_stools(shelf_side)
-    stools = [o for o in scene.objects if o.label == "stool"]
-    near = min(stools, key=lambda o: abs(o.center[0] - 2.0 * shelf_side))
-    assert chosen_id(generator, scene, "sit on the stool closest to the bookshelf") == near.id
+    stools = sorted((o for o in scene.objects if o.label == "stool"),
+                    key=lambda o: abs(o.center[0] - 2.0 * shelf_side))
+    named = stools[0] if relation == "closest to" else stools[-1]
+    assert chosen_id(generator, scene, f"sit on the stool {relation} the bookshelf") == named.id
 
 
 def test_a_synonym_grounds(generator):
@@ -68,8 +62,6 @@ def test_a_synonym_grounds(generator):
     assert chosen_id(generator, scene, "walk over to the bookcase") == bookshelf.id
 
 
-@pytest.mark.xfail(strict=True, reason="the shipped model prefers the labelled stool "
-                   "(issue #20, docs/results.md)")
 def test_an_unlabelled_instance_grounds_by_its_relation(generator):
     scene = two_stools(1.0)
     stools = sorted((o for o in scene.objects if o.label == "stool"),
@@ -110,10 +102,13 @@ def real_two_stools(shelf_side: float):
     return dataclasses.replace(scene, objects=objects)
 
 
-@pytest.mark.parametrize("shelf_side", [pytest.param(-1.0, marks=NEAR_LEFT), 1.0])
-def test_the_real_room_stool_closest_to_the_bookshelf(generator, realdata, shelf_side):
+@pytest.mark.parametrize("shelf_side", [-1.0, 1.0])
+@pytest.mark.parametrize("relation", ["closest to", "farthest from"])
+def test_the_real_room_stool_closest_to_the_bookshelf(generator, realdata, shelf_side,
+                                                      relation):
     scene = real_two_stools(shelf_side)
-    stools = [o for o in scene.objects if o.label == "stool"]
+    stools = sorted((o for o in scene.objects if o.label == "stool"),
+                    key=lambda o: abs(o.center[0] - 2.4 * shelf_side))
     assert len(stools) == 2
-    near = min(stools, key=lambda o: abs(o.center[0] - 2.4 * shelf_side))
-    assert chosen_id(generator, scene, "sit on the stool closest to the bookshelf") == near.id
+    named = stools[0] if relation == "closest to" else stools[-1]
+    assert chosen_id(generator, scene, f"sit on the stool {relation} the bookshelf") == named.id

@@ -13,7 +13,13 @@ import torch
 from humanise.model.generator import split_samples
 from humanise.model.network import HumaniseCVAE, SceneInput
 from humanise.model.object_grounder import ObjectGrounder, pair_geometry
-from humanise.model.objects import STRUCTURE, ObjectBatch, ObjectTable, object_batch
+from humanise.model.objects import (
+    STRUCTURE,
+    ObjectBatch,
+    ObjectTable,
+    groundable,
+    object_batch,
+)
 from humanise.scene import procedural
 from humanise.train import presets
 
@@ -49,13 +55,16 @@ def test_pair_geometry_in_closed_form():
     np.testing.assert_allclose(turned[0, 1, :2], [0, -1], atol=1e-6)  # i's axes turned
 
 
-def test_grounder_is_invariant_to_turning_and_moving_the_whole_scene():
+@pytest.mark.parametrize("relations", [False, True])
+def test_grounder_is_invariant_to_turning_and_moving_the_whole_scene(relations):
     scene = procedural(3)
     table = ObjectTable.from_scene(scene, np.zeros(3), 16, seed=0)
     feats = {lab: torch.randn(TEXT_WIDTH, generator=torch.Generator().manual_seed(len(lab)))
              for lab in table.labels}
     torch.manual_seed(0)
-    grounder = ObjectGrounder(32, 2, 2, TEXT_WIDTH, 7).eval()
+    grounder = ObjectGrounder(32, 2, 2, TEXT_WIDTH, 7, relations=relations).eval()
+    if grounder.relations is not None:  # its output layer starts at zero: make it count
+        torch.nn.init.normal_(grounder.relations.relation_out[-1].weight)
     words = torch.randn(1, 5, TEXT_WIDTH)
     mask = torch.ones(1, 5, dtype=torch.bool)
     still = object_batch([table], np.zeros(1), np.zeros((1, 2)), feats)
@@ -63,8 +72,18 @@ def test_grounder_is_invariant_to_turning_and_moving_the_whole_scene():
     assert not torch.allclose(still.centre, moved.centre)
     np.testing.assert_allclose(pair_geometry(still), pair_geometry(moved), atol=1e-5)
     with torch.no_grad():
-        np.testing.assert_allclose(grounder(still, words, mask)[1],
-                                   grounder(moved, words, mask)[1], atol=1e-4)
+        np.testing.assert_allclose(grounder(still, words, mask).logits,
+                                   grounder(moved, words, mask).logits, atol=1e-4)
+
+
+def test_the_rooms_shell_is_never_an_object_whatever_its_class():
+    scene = procedural(5)
+    chair = next(o for o in scene.objects if o.nyu40 not in STRUCTURE)
+    assert groundable(chair)
+    # the real living room's glTF names: "walls" and "base board" map to NYU40 otherprop
+    for label in ("walls", "base board", "Wall", "ceiling"):
+        assert not groundable(dataclasses.replace(chair, label=label)), label
+    assert not groundable(dataclasses.replace(chair, point_indices=np.zeros(0, np.int64)))
 
 
 def test_object_table_lists_furniture_with_points_inside_their_boxes():
@@ -81,14 +100,18 @@ def test_object_table_lists_furniture_with_points_inside_their_boxes():
     np.testing.assert_array_equal(table.points, again.points)  # seeded
 
 
-def test_padding_rows_never_win():
+@pytest.mark.parametrize("relations", [False, True])
+def test_padding_rows_never_win(relations):
     scene = procedural(1)
     big = ObjectTable.from_scene(scene, np.zeros(3), 4, 0, use_color=True)
     feats = {**FEATS, **{lab: torch.zeros(TEXT_WIDTH) for lab in big.labels}}
     batch = object_batch([two_box_table(), big], np.zeros(2), np.zeros((2, 2)), feats)
     assert batch.mask[0].sum() == 2 and batch.mask.shape[1] == len(big) > 2
-    grounder = ObjectGrounder(16, 2, 1, TEXT_WIDTH, 7)
-    _, logits = grounder(batch, torch.randn(2, 3, TEXT_WIDTH), torch.ones(2, 3, dtype=bool))
+    grounder = ObjectGrounder(16, 2, 1, TEXT_WIDTH, 7, relations=relations)
+    if grounder.relations is not None:
+        torch.nn.init.normal_(grounder.relations.relation_out[-1].weight)
+    logits = grounder(batch, torch.randn(2, 3, TEXT_WIDTH),
+                      torch.ones(2, 3, dtype=bool)).logits
     assert torch.isfinite(logits[0, :2]).all() and torch.isinf(logits[0, 2:]).all()
     assert torch.isfinite(logits[1]).all()
     assert logits[0].softmax(-1)[2:].sum() == 0

@@ -101,8 +101,6 @@ def test_living_room_fronts_face_into_the_room(realdata: Path) -> None:
     assert scene.object(ids["table"]).front is None
 
 
-@pytest.mark.xfail(strict=True, reason="boxes.estimate_front (back = where the upper points "
-                   "gather) has no signal for an open bookshelf: it picks +x, into the wall")
 def test_living_room_bookshelf_faces_into_the_room(realdata: Path) -> None:
     scene = _living_room(realdata / ROOM)
     bookshelf = scene.objects_of("bookshelf")[0]

@@ -39,3 +39,19 @@ def small_scene():
 @pytest.fixture(scope="session")
 def walk(anny_model) -> Motion:
     return walking_motion(anny_model)
+
+
+@pytest.fixture(scope="module")
+def generator(tiny_run):
+    """The tiny trained run's generator (the Generate panel's tests)."""
+    from humanise.viz.generate_panel import load_generator
+
+    return load_generator(tiny_run)
+
+
+@pytest.fixture(scope="module")
+def room(tiny_dataset):
+    """The tiny dataset's first room."""
+    from humanise.scene import load
+
+    return load(sorted((tiny_dataset / "scenes").glob("*.npz"))[0])

@@ -11,7 +11,6 @@ import pytest
 
 from humanise.errors import UserError
 from humanise.model.generator import Generation
-from humanise.scene import load
 from humanise.viz import panels
 from humanise.viz.generate_panel import (
     NAME,
@@ -24,6 +23,7 @@ from humanise.viz.panels import default_panels
 from humanise.viz.render import scene_colors
 from humanise.viz.viewer import ViewerApp, make_server
 from tests.viz.conftest import walking_motion
+from tests.viz.tab_client import TabClient
 from tests.viz.test_viewer import (
     as_image,
     bluish,
@@ -37,16 +37,6 @@ from tests.viz.test_viewer import (
 )
 
 SENTENCE = "sit on the armchair near the bed"
-
-
-@pytest.fixture(scope="module")
-def generator(tiny_run):
-    return load_generator(tiny_run)
-
-
-@pytest.fixture(scope="module")
-def room(tiny_dataset):
-    return load(sorted((tiny_dataset / "scenes").glob("*.npz"))[0])
 
 
 @pytest.fixture
@@ -187,11 +177,13 @@ def test_the_view_command_adds_the_panel_with_a_checkpoint_or_the_shipped_one(
     from humanise.model import shipped
 
     monkeypatch.setattr(shipped, "FOLDER", tmp_path / "nothing shipped")
-    app = build_app(args())  # no checkpoint given, none shipped: no panel
+    viewer = build_app(args())  # no checkpoint given, none shipped: no panel
     try:
-        assert not any(isinstance(p, GeneratePanel) for p in app.panels)
+        with TabClient(viewer.server.get_port()):
+            (app,) = viewer.wait_for_tabs(1).values()
+            assert app.built and not any(isinstance(p, GeneratePanel) for p in app.panels)
     finally:
-        app.stop()
+        viewer.stop()
     with pytest.raises(UserError, match="checkpoint not found"):
         build_app(args(checkpoint=tmp_path / "missing"))
     with pytest.raises(UserError, match="needs a scene"):

@@ -30,6 +30,7 @@ from humanise.viz.viewer import Highlight, ViewerApp, make_server, url
 from tests.conftest import REALDATA
 from tests.viz.conftest import walking_motion
 from tests.viz.layouts import with_ceiling
+from tests.viz.tab_client import TabClient
 from tests.viz.test_browse import SAMPLES, MemoryDataset, make_record
 
 LIVING_ROOM = REALDATA / "living_room" / "living_room.glb"
@@ -232,15 +233,17 @@ def test_view_command_opens_a_dataset_at_a_sample(monkeypatch, tmp_path, small_s
     monkeypatch.setattr(humanise.data, "open_dataset", open_dataset)
     args = argparse.Namespace(scene=None, motion=[], data=tmp_path, sample="s4",
                               host="127.0.0.1", port=free_port(), mesh="proxy")
-    app = build_app(args)
+    viewer = build_app(args)
     try:
         assert opened == [tmp_path]
-        assert url(app.server).startswith("http://127.0.0.1:")
-        assert app.scene is small_scene and [t.name for t in app.tracks] == ["s4"]
-        assert "sit to the" in app.caption
-        assert app.highlight.anchor_ids == tuple(records[4].anchor_object_ids)
+        assert url(viewer.server).startswith("http://127.0.0.1:")
+        with TabClient(viewer.server.get_port()):
+            (app,) = viewer.wait_for_tabs(1).values()
+            assert app.scene is small_scene and [t.name for t in app.tracks] == ["s4"]
+            assert "sit to the" in app.caption
+            assert app.highlight.anchor_ids == tuple(records[4].anchor_object_ids)
     finally:
-        app.stop()
+        viewer.stop()
 
 
 # -- the real page in a real browser ------------------------------------------------------

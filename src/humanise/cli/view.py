@@ -50,14 +50,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def build_app(args: argparse.Namespace, server=None):
-    """The viewer for the parsed arguments (not started); ``UserError`` for bad input."""
+    """The viewer for the parsed arguments, serving every tab that connects an app of its
+    own (``humanise.viz.tabs``); ``UserError`` for bad input."""
     from humanise.extras import require
 
     require("viewer", "humanise view")
     from humanise.scene.specs import load_scene_spec
-    from humanise.viz.generate_panel import load_generator
+    from humanise.viz.generate_panel import TakingTurns, load_generator
     from humanise.viz.panels import default_panels
     from humanise.viz.sources import load_motion_files
+    from humanise.viz.tabs import TabbedViewer
     from humanise.viz.viewer import ViewerApp, make_server
 
     checkpoint = getattr(args, "checkpoint", None)
@@ -95,14 +97,20 @@ def build_app(args: argparse.Namespace, server=None):
         except UserError as err:
             log.info("no Generate panel: %s", err)
     server = server or make_server(args.host, args.port)
-    panels = default_panels(browser, extra_motions=motions, start=args.sample,
-                            generator=generator,
-                            refine=not getattr(args, "no_refine", False))
-    app = ViewerApp(server, panels, lod=args.mesh)
-    if browser is None:
-        app.set_scene(scene)
-        app.set_motions(motions)
-    return app.build()
+    shared = None if generator is None else TakingTurns(generator)
+    refine = not getattr(args, "no_refine", False)
+
+    def make_app(client) -> ViewerApp:  # each tab its own app: humanise.viz.tabs
+        panels = default_panels(None if browser is None else browser.fresh(),
+                                extra_motions=motions, start=args.sample, generator=shared,
+                                refine=refine)
+        app = ViewerApp(server, panels, lod=args.mesh, client=client)
+        if browser is None:
+            app.set_scene(scene)
+            app.set_motions(motions)
+        return app
+
+    return TabbedViewer(server, make_app)
 
 
 def run_view(args: argparse.Namespace) -> int:

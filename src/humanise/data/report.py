@@ -14,7 +14,10 @@ the definitions in ``humanise.motion.measures`` that the evaluation uses too:
 - ``foot_skating_m``: the worst stance's skating, above the placement's floor;
 - ``floor_contact``: the share of frames in which a foot is within 2 cm of that floor;
 - ``target_distance_m``: at the anchor frame, the distance from the body to the target's
-  nearest point (0 when touching).
+  nearest point (0 when touching);
+- ``outside_room_rate``: the share of frames whose body centre (the mean of its vertices)
+  stands off the room's floor (``humanise.scene.floor_map``): through a wall, or outside
+  the room from the start; NaN for a scene without floor points.
 
 The report lists the samples with the worst non-target penetration by id
 (``worst_samples``), to open in the viewer (``humanise view --data DIR --sample ID``).
@@ -39,6 +42,7 @@ from humanise.geometry.triangles import vertex_faces
 from humanise.io_utils import atomic_path, write_text_atomic
 from humanise.motion import measures
 from humanise.motion.types import Motion
+from humanise.scene.floor_map import FloorMap
 from humanise.scene.normalise import FLOOR
 from humanise.scene.surfaces import resting_on
 from humanise.scene.types import Scene
@@ -72,7 +76,11 @@ def sample_quality(motion: Motion, target_id: int, anchor_frame: int, floor_z: f
     skating = (measures.foot_skating(lifted, reg.left_foot)
                + measures.foot_skating(lifted, reg.right_foot))
     target_points = scene.points[np.isin(scene.instance_ids, group)].astype(np.float64)
-    return {"collision_distance_m": measures.collision_distance(frames),
+    floor = FloorMap.from_scene(scene)
+    centres = vertices[::frame_step].mean(1)[:, :2]
+    outside = float("nan") if floor is None else float((~floor.inside(centres)).mean())
+    return {"outside_room_rate": outside,
+            "collision_distance_m": measures.collision_distance(frames),
             "penetration_rate": measures.penetration_rate(frames),
             "nontarget_penetration_rate": measures.penetration_rate(frames, nontarget),
             "nontarget_depth_m": measures.deepest(frames, nontarget),

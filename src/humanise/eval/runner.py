@@ -41,7 +41,7 @@ from humanise.synth.actions.base import footprint_distance
 
 BASELINES = ("none", "gt-action", "gt-action-target")
 PLAUSIBILITY = ("collision_distance_m", "nontarget_penetration_rate", "nontarget_depth_m",
-                "foot_skating_m", "floor_contact", "target_contact")
+                "foot_skating_m", "floor_contact", "target_contact", "outside_room_rate")
 CONTACT_M = 0.02  # a body this close to its target at the anchor frame touches it
 # foot skating after GMD (Karunratanakul et al. 2023), with the thresholds of our issue: a
 # foot joint below SKATE_HEIGHT above the floor moving faster than SKATE_SPEED (at 30 fps:

@@ -22,6 +22,7 @@ COLUMNS: tuple[tuple[str, str, float, int], ...] = (
     ("grounding_correct", "grounding % ↑", 100.0, 1),
     ("target_contact", "contact % ↑", 100.0, 1),
     ("foot_skating_ratio", "skating % ↓", 100.0, 1),
+    ("outside_room_rate", "outside room % ↓", 100.0, 1),
 )
 FAMILY_COLUMNS: tuple[tuple[str, str, float, int], ...] = (
     ("grounding_correct", "grounding %", 100.0, 1),
@@ -46,6 +47,7 @@ ACTION_COLUMNS: tuple[tuple[str, str, float, int], ...] = (
     ("collision_distance_m", "collision dist. m", 1.0, 4),
     ("foot_skating_m", "foot skating m", 1.0, 3),
     ("foot_skating_ratio", "skating %", 100.0, 1),
+    ("outside_room_rate", "outside room %", 100.0, 1),
 )
 
 

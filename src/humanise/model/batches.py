@@ -55,6 +55,8 @@ class Clip:
     target_centre: Float[np.ndarray, " 3"]
     variants: tuple[str, ...] = ()
     """Paraphrases of ``text`` that training may use in its place."""
+    anchor_ids: tuple[int, ...] = ()
+    """Instance ids of the objects the sentence's relation names (none without one)."""
 
     def sentence(self, variant: int) -> str:
         """The sentence (0) or one of its paraphrases (1, 2, ...)."""
@@ -123,7 +125,8 @@ class TrainingData:
                 target_id=int(record.target_object_id),
                 target_centre=model_scene.to_model(target.center).astype(np.float32),
                 variants=_variants(record, [o.label for o in scene.objects], seed,
-                                   paraphrases)))
+                                   paraphrases),
+                anchor_ids=tuple(int(a) for a in record.anchor_object_ids)))
         return cls(scenes, clips, tables if grounds_objects(config) else None, body_backend)
 
 
@@ -229,6 +232,8 @@ class Batch:
     target_centre: Float[Tensor, "B 3"]
     action: Tensor
     """``[B]`` int64: the action's index in ``ModelConfig.actions``."""
+    anchor_ids: Tensor | None = None
+    """``[B, A]`` int64: the instance ids of each sentence's anchors, -1 padded."""
 
     def __len__(self) -> int:
         return len(self.betas)
@@ -295,4 +300,13 @@ def make_batch(data: TrainingData, indices: list[int], augments: list[Augment],
         target_id=torch.as_tensor([c.target_id for c in clips]).to(device),
         target_centre=centre.to(device),
         action=torch.as_tensor([c.action for c in clips]).to(device),
+        anchor_ids=_anchor_ids(clips).to(device),
     )
+
+
+def _anchor_ids(clips: list[Clip]) -> Tensor:
+    width = max(1, max(len(c.anchor_ids) for c in clips))
+    ids = torch.full((len(clips), width), -1, dtype=torch.long)
+    for i, clip in enumerate(clips):
+        ids[i, :len(clip.anchor_ids)] = torch.as_tensor(clip.anchor_ids, dtype=torch.long)
+    return ids

@@ -112,6 +112,9 @@ class ModelConfig:
     """Points of each object's own that its object token encodes (object grounding)."""
     object_layers: int = 3
     """Layers of word cross-attention and geometric object self-attention."""
+    relations: bool = False
+    """Object grounding: add the relation scorer (``humanise.model.relation_scorer``),
+    which compares candidates of the target's category by their relation to the anchor."""
     label_dropout: float = 0.1
     """Share of object labels hidden in training, so unlabelled objects ground by shape
     and relations."""
@@ -208,3 +211,9 @@ class LossConfig:
     """Cross-entropy of the grounding head over the scene tokens (grounded variant)."""
     object_grounding: float = 1.0
     """Cross-entropy of the object grounder over the scene's objects (object grounding)."""
+    object_category: float = 0.5
+    """Binary cross-entropy of the relation scorer's category head: is each object of the
+    target's label? (``model.relations``)"""
+    object_anchor: float = 0.5
+    """Cross-entropy of the relation scorer's anchor head over the objects, the
+    sentence's anchors its target (``model.relations``; sentences without anchors skip)."""

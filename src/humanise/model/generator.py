@@ -430,9 +430,9 @@ class Generator:
 
 def _nearest_object(scene: Scene, prepared: ModelScene, centre_model: np.ndarray) -> int | None:
     """The groundable object whose box centre is nearest ``centre_model`` (model frame)."""
-    from humanise.model.objects import STRUCTURE
+    from humanise.model.objects import groundable
 
-    objects = [o for o in scene.objects if o.nyu40 not in STRUCTURE]
+    objects = [o for o in scene.objects if groundable(o)]
     if not objects:
         return None
     centre = centre_model + prepared.T_scene_model[:3, 3]

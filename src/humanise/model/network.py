@@ -36,7 +36,7 @@ from torch import Tensor, nn
 from humanise.model.config import ModelConfig
 from humanise.model.fusion import FUSIONS, mlp
 from humanise.model.motion_vae import MotionDecoder, MotionEncoder
-from humanise.model.object_grounder import ObjectGrounder
+from humanise.model.object_grounder import ObjectGrounder, ObjectGrounding
 from humanise.model.objects import BOX_FEATURES, ObjectBatch
 from humanise.model.representation import MotionRepresentation
 from humanise.model.scene_encoder import build_scene_encoder
@@ -80,6 +80,10 @@ class Condition:
     grounding_logits: Float[Tensor, "B S"] | None
     object_tokens: Float[Tensor, "B O W"] | None = None
     object_logits: Float[Tensor, "B O"] | None = None
+    category_logits: Float[Tensor, "B O"] | None = None
+    """Relation scorer: is each object of the target's category? (object grounding)"""
+    anchor_logits: Float[Tensor, "B O"] | None = None
+    """Relation scorer: is each object the sentence's anchor? (object grounding)"""
 
     def repeat(self, k: int) -> Condition:
         """A batch-of-one condition as k rows (views, no copies)."""
@@ -148,7 +152,7 @@ class HumaniseCVAE(nn.Module):
         if self.grounds_objects:
             self.object_grounder = ObjectGrounder(
                 width, config.heads, config.object_layers, text_width,
-                3 + feature_count(config.scene.use_color))
+                3 + feature_count(config.scene.use_color), relations=config.relations)
             self.object_proj = nn.Linear(width, width)
             self.box_proj = mlp(BOX_FEATURES + 2, width, width)
             self.no_object = nn.Parameter(torch.zeros(2, width))
@@ -219,22 +223,31 @@ class HumaniseCVAE(nn.Module):
             language = fused.language[:, None].expand_as(fused.scene_tokens)
             grounding = self.grounding_head(
                 torch.cat([fused.scene_tokens, language], -1))[..., 0]
-        object_tokens = object_logits = None
-        if self.object_grounder is not None and has_objects(scene):
-            assert scene.objects is not None
-            objects = scene.objects
-            if self.training and self.config.label_dropout > 0:
-                kept = torch.rand(objects.labelled.shape, device=objects.labelled.device)
-                objects = dataclasses.replace(
-                    objects, labelled=objects.labelled & (kept >= self.config.label_dropout))
-            object_tokens, object_logits = self.object_grounder(objects, words, word_mask)
+        objects = self.ground_objects(scene, words, word_mask)
         return Condition(
             vector=vector, scene_tokens=fused.scene_tokens, token_xyz=token_xyz,
             token_instance=token_instance, attention=fused.attention,
             target_centre=None if self.target_head is None else self.target_head(vector),
             action_logits=None if self.action_head is None else self.action_head(vector),
-            grounding_logits=grounding, object_tokens=object_tokens,
-            object_logits=object_logits)
+            grounding_logits=grounding,
+            object_tokens=None if objects is None else objects.tokens,
+            object_logits=None if objects is None else objects.logits,
+            category_logits=None if objects is None else objects.category_logits,
+            anchor_logits=None if objects is None else objects.anchor_logits)
+
+    def ground_objects(self, scene: SceneInput, words: Float[Tensor, "B L H"],
+                       word_mask: Bool[Tensor, "B L"]) -> ObjectGrounding | None:
+        """The object grounder's verdict (None without objects or an object grounder);
+        in training, ``label_dropout`` of the labels are hidden first."""
+        if self.object_grounder is None or not has_objects(scene):
+            return None
+        assert scene.objects is not None
+        objects = scene.objects
+        if self.training and self.config.label_dropout > 0:
+            kept = torch.rand(objects.labelled.shape, device=objects.labelled.device)
+            objects = dataclasses.replace(
+                objects, labelled=objects.labelled & (kept >= self.config.label_dropout))
+        return self.object_grounder(objects, words, word_mask)
 
     # ------------------------------------------------------------------ grounding
     @staticmethod

@@ -7,6 +7,7 @@
                   self-attention over objects, with pairwise geometry in the logits and values
                   feed-forward
     score head -> one logit per object (cross-entropy on the true target)
+    [relations]   + the relation scorer's term (``humanise.model.relation_scorer``)
 
 The pairwise geometry of a (query i, key j) pair is written in the query's box frame and in
 the key's, and against the key's front where it has one, so "left of the desk" and "closest
@@ -18,6 +19,7 @@ relations. This is the ReferIt3D setting with known instances (Achlioptas et al.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import torch
 from jaxtyping import Bool, Float
@@ -25,6 +27,7 @@ from torch import Tensor, nn
 
 from humanise.model.fusion import mlp
 from humanise.model.objects import BOX_FEATURES, ObjectBatch
+from humanise.model.relation_scorer import RelationScorer
 
 PAIR_FEATURES = 13
 
@@ -106,11 +109,24 @@ class GroundingLayer(nn.Module):
         return x + self.ff(n[2](x))
 
 
+@dataclass
+class ObjectGrounding:
+    """What the grounder says about a batch's objects."""
+
+    tokens: Float[Tensor, "B O W"]
+    logits: Float[Tensor, "B O"]
+    """Target logits (-inf on padded rows), the relation scorer's term included."""
+    category_logits: Float[Tensor, "B O"] | None = None
+    """Relation scorer: is the object of the target's category? (None without one)"""
+    anchor_logits: Float[Tensor, "B O"] | None = None
+    """Relation scorer: is the object the sentence's anchor? (None without one)"""
+
+
 class ObjectGrounder(nn.Module):
     """Object tokens and target logits for a batch of scenes' objects and sentences."""
 
     def __init__(self, width: int, heads: int, layers: int, text_width: int,
-                 point_channels: int) -> None:
+                 point_channels: int, relations: bool = False) -> None:
         super().__init__()
         self.word_proj = nn.Linear(text_width, width)
         self.unknown_label = nn.Parameter(torch.zeros(width))
@@ -120,10 +136,10 @@ class ObjectGrounder(nn.Module):
         self.layers = nn.ModuleList(GroundingLayer(width, heads) for _ in range(layers))
         self.norm = nn.LayerNorm(width)
         self.score = mlp(width, width, 1)
+        self.relations = RelationScorer(width) if relations else None
 
     def forward(self, objects: ObjectBatch, words: Float[Tensor, "B L H"],
-                word_mask: Bool[Tensor, "B L"]
-                ) -> tuple[Float[Tensor, "B O W"], Float[Tensor, "B O"]]:
+                word_mask: Bool[Tensor, "B L"]) -> ObjectGrounding:
         labels = self.word_proj(objects.label_features)
         labels = torch.where(objects.labelled[..., None], labels, self.unknown_label)
         shape = self.shape_out(self.shape(objects.points).max(dim=2).values)
@@ -133,5 +149,9 @@ class ObjectGrounder(nn.Module):
         for layer in self.layers:
             x = layer(x, text, word_mask, pairs, objects.mask)
         x = self.norm(x)
-        logits = self.score(x)[..., 0].masked_fill(~objects.mask, float("-inf"))
-        return x, logits
+        logits = self.score(x)[..., 0]
+        if self.relations is None:
+            return ObjectGrounding(x, logits.masked_fill(~objects.mask, float("-inf")))
+        relation, category, anchor = self.relations(x, objects, text, word_mask, words)
+        return ObjectGrounding(x, (logits + relation).masked_fill(~objects.mask, float("-inf")),
+                               category, anchor)

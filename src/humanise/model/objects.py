@@ -19,12 +19,21 @@ import torch
 from jaxtyping import Bool, Float, Int
 from torch import Tensor
 
-from humanise.scene.labels import NYU40_IDS
+from humanise.scene.labels import NYU40_IDS, SHELL_LABELS
 from humanise.scene.surfaces import support_height
 from humanise.scene.types import Scene
 
 STRUCTURE = frozenset(NYU40_IDS[n] for n in ("wall", "floor", "ceiling"))
 """NYU40 classes that are never objects to ground (they are not furniture one acts on)."""
+
+
+
+def groundable(obj) -> bool:
+    """Whether a sentence's target may be this object: not the room's shell (by class, or
+    by a label ``SHELL_LABELS`` names: the real living room's "walls" are NYU40 otherprop),
+    with points."""
+    return (obj.nyu40 not in STRUCTURE and obj.label.strip().lower() not in SHELL_LABELS
+            and len(obj.point_indices) > 0)
 
 UNLABELLED = frozenset({"", "unknown", "object", "unlabelled", "unlabeled"})
 """Labels that name nothing: such an object grounds by its shape and relations alone."""
@@ -67,7 +76,7 @@ class ObjectTable:
         """The table of ``scene`` moved by ``-offset`` into the model frame, ``points``
         points per object drawn with ``seed`` (with replacement when it has fewer)."""
         rng = np.random.default_rng(seed)
-        rows = [o for o in scene.objects if o.nyu40 not in STRUCTURE and len(o.point_indices)]
+        rows = [o for o in scene.objects if groundable(o)]
         channels = 3 + (4 if use_color else 1)
         table = np.zeros((len(rows), points, channels), np.float32)
         front = np.zeros((len(rows), 2), np.float32)

@@ -65,6 +65,13 @@ class TrainConfig:
     data: DataConfig = dataclasses.field(default_factory=DataConfig)
     seed: int = 0
     """Seed of every random choice of the run (initialisation, order, augmentation)."""
+    stage: Literal["all", "grounding"] = "all"
+    """What trains: the whole model, or (``grounding``) the object grounder's relation
+    scorer alone on the grounding terms, every other weight frozen as ``init`` has it
+    (``humanise.train.stages``)."""
+    init: str = ""
+    """A run folder whose model's weights the run starts from (modules it lacks keep their
+    initialisation); the grounding stage needs one."""
     device: Literal["cpu", "cuda"] = "cpu"
     """Where to train."""
 

@@ -16,6 +16,7 @@ from jaxtyping import Float, Int
 
 from humanise.errors import UserError
 from humanise.geometry.mesh_sampling import sample_surface, triangle_areas
+from humanise.scene.fronts import face_into_room
 from humanise.scene.labels import LabelMap
 from humanise.scene.scannet import object_from_points
 from humanise.scene.types import Scene, check_coordinates
@@ -88,6 +89,7 @@ def load_gltf(path: str | Path, label_map: LabelMap | None = None,
         instance_ids[indices] = object_id
         semantic_ids[indices] = nyu40
         objects.append(object_from_points(object_id, part.label, nyu40, points, indices))
+    objects = face_into_room(objects, points, semantic_ids, instance_ids)
     return Scene(
         points=points, colors=np.concatenate([p.colors for p in parts]).astype(np.uint8),
         instance_ids=instance_ids, semantic_ids=semantic_ids, objects=objects,

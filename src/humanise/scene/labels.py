@@ -23,6 +23,17 @@ NYU40_NAMES: tuple[str, ...] = (
 NYU40_IDS: dict[str, int] = {name: i + 1 for i, name in enumerate(NYU40_NAMES)}
 UNLABELLED = 0  # semantic id of points that belong to no class
 
+SHELL_LABELS = frozenset({"wall", "walls", "floor", "floors", "ceiling", "ceilings",
+                          "base board", "baseboard", "baseboards", "skirting board"})
+"""Labels of the room's shell, which a label map may leave outside NYU40's wall, floor and
+ceiling classes (the real living room's "walls" and "base board" map to otherprop)."""
+WALL_LABELS = SHELL_LABELS - {"floor", "floors", "ceiling", "ceilings"}
+
+
+def is_wall(label: str, nyu40: int) -> bool:
+    """Whether an object is a wall of the room (by its class or its label)."""
+    return nyu40 == NYU40_IDS["wall"] or label.strip().lower() in WALL_LABELS
+
 # Fine categories of the procedural scenes and common synonyms, with their NYU40 classes
 # (following ScanNet's raw-category mapping).
 FINE_TO_NYU40: dict[str, str] = {

@@ -24,6 +24,7 @@ from humanise.errors import UserError
 from humanise.geometry.mesh_sampling import vertex_normals
 from humanise.io_utils import write_text_atomic
 from humanise.scene.boxes import FRONTED, box_size_in_yaw, estimate_front, fit_box
+from humanise.scene.fronts import face_into_room
 from humanise.scene.labels import LabelMap, nyu40_name
 from humanise.scene.ply import read_ply, write_ply
 from humanise.scene.types import Scene, SceneObject, unit_normals
@@ -82,6 +83,7 @@ def load_scannet(folder: str | Path, label_map: LabelMap | None = None,
         nyu40 = label_map.nyu40(label)
         semantic_ids[indices] = nyu40
         objects.append(object_from_points(object_id, label, nyu40, points, indices))
+    objects = face_into_room(objects, points, semantic_ids, instance_ids)
     return Scene(
         points=points, colors=colors.astype(np.uint8), instance_ids=instance_ids,
         semantic_ids=semantic_ids, objects=objects,

@@ -37,7 +37,7 @@ from humanise.model.network import HumaniseCVAE
 from humanise.model.run_config import TrainConfig
 from humanise.model.text_encoder import TextEncoder, TextFeatureCache
 from humanise.model.training_steps import MetricsLog, TrainingSteps
-from humanise.train import distributed, optimizer_state
+from humanise.train import distributed, optimizer_state, stages
 from humanise.train.markers import markers_function
 
 log = logging.getLogger(__name__)
@@ -92,18 +92,21 @@ def build_model(config: TrainConfig, text_width: int, device: torch.device) -> H
         from humanise.train.pretrain_scene import load_pretrained
 
         model.scene_encoder.load_state_dict(load_pretrained(Path(scene.pretrained), scene))
-    elif scene.freeze:
+    elif scene.freeze and not config.init:
         log.warning("the scene encoder is frozen but not pre-trained (humanise "
                     "pretrain-scene writes one; --set model.scene.pretrained=ENC)")
     if scene.freeze:
         model.scene_encoder.requires_grad_(False)
+    if config.init:
+        stages.start_from_init(model, config)
+    stages.freeze_for_stage(model, config)
     return model
 
 
 def _optimizer(model: HumaniseCVAE, config: TrainConfig) -> torch.optim.Optimizer:
     encoder = [p for p in model.scene_encoder.parameters() if p.requires_grad]
     ids = {id(p) for p in model.scene_encoder.parameters()}
-    rest = [p for p in model.parameters() if id(p) not in ids]
+    rest = [p for p in model.parameters() if id(p) not in ids and p.requires_grad]
     groups = [{"params": rest, "lr": config.optim.lr}]
     if encoder:
         groups.append({"params": encoder, "lr": config.optim.lr * config.model.scene.lr_scale})
@@ -216,6 +219,8 @@ class _Run:
         if config.optim.batch_size < world.size:
             raise UserError(f"batch size {config.optim.batch_size} is smaller than the "
                             f"{world.size} processes")
+        stages.check_stage(config, world.size)
+        stages.check_init(config)
         torch.set_num_threads(max(1, torch.get_num_threads()))
         train_data = TrainingData.load(data, "train", config.model, config.seed,
                                        paraphrases=config.data.paraphrases)
@@ -242,7 +247,9 @@ class _Run:
         elif world.main:
             write_text_atomic(out / "config.json", json.dumps(config.to_json(), indent=1))
         distributed.barrier(world)
-        frozen, bins = config.model.scene.freeze, _yaw_bins(config)
+        # the grounding stage never runs the scene encoder: no tokens to cache
+        frozen = config.model.scene.freeze and config.stage != "grounding"
+        bins = _yaw_bins(config)
         net: nn.Module = model
         if world.size > 1:
             net = nn.parallel.DistributedDataParallel(
@@ -343,13 +350,16 @@ def _model_tensors(model: HumaniseCVAE) -> dict[str, torch.Tensor]:
 
 def _loss(net: nn.Module, model: HumaniseCVAE, batch: Batch, config: TrainConfig,
           markers, sample_posterior: bool = True) -> dict[str, torch.Tensor]:
+    if config.stage == "grounding":
+        return stages.grounding_loss(model, batch, config)
     out = net(batch.scene, batch.words, batch.word_mask, batch.betas,
               batch.motion, batch.mask, batch.target_id, batch.target_centre,
               sample_posterior=sample_posterior, action=batch.action)
     return cvae_loss(model, out, motion=batch.motion, mask=batch.mask,
                      betas=batch.betas, rest_pelvis=batch.rest_pelvis,
                      target_id=batch.target_id, target_centre=batch.target_centre,
-                     action=batch.action, weights=config.loss, markers=markers)
+                     action=batch.action, weights=config.loss, markers=markers,
+                     objects=batch.scene.objects, anchor_ids=batch.anchor_ids)
 
 
 @torch.no_grad()

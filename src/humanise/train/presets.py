@@ -80,6 +80,15 @@ def objects() -> TrainConfig:
                    data=replace(base.data, paraphrases=2))
 
 
+def objects_relations() -> TrainConfig:
+    """``objects`` with the relation scorer, trained alone on the grounding terms from a
+    trained ``objects`` run (``--set init=RUN``; ``humanise.train.stages``)."""
+    base = objects()
+    return replace(base, model=replace(base.model, relations=True), stage="grounding",
+                   optim=replace(base.optim, lr=1e-3, batch_size=64, epochs=2,
+                                 schedule="cosine", patience=0))
+
+
 def _loss(base: Callable[[], TrainConfig], **weights: float) -> Callable[[], TrainConfig]:
     def make() -> TrainConfig:
         config = base()
@@ -106,7 +115,8 @@ def _scene_kind(base: Callable[[], TrainConfig], kind: str) -> Callable[[], Trai
 
 
 PRESETS: dict[str, Callable[[], TrainConfig]] = {"tiny": tiny, "cpu": cpu, "paper": paper,
-                                                 "grounded": grounded, "objects": objects}
+                                                 "grounded": grounded, "objects": objects,
+                                                 "objects-relations": objects_relations}
 # Paper Table 2's ablations, on the cpu and paper sizes
 for _name, _base in (("cpu", cpu), ("paper", paper)):
     PRESETS[f"{_name}-no-orientation-loss"] = _loss(_base, orientation=0.0)

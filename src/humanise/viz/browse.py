@@ -8,6 +8,7 @@ logic is tested without a browser.
 
 from __future__ import annotations
 
+import copy
 from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 from humanise.scene.types import Scene
@@ -52,6 +53,15 @@ class DatasetBrowser:
         self.split = ALL
         self._indices: list[int] = list(range(len(self._meta)))
         self._position = 0
+
+    def fresh(self) -> DatasetBrowser:
+        """A new cursor over the same dataset (at its first sample, no filters), sharing
+        the records' listing: one per browser tab."""
+        other = copy.copy(self)
+        other.action = other.split = ALL
+        other._indices = list(range(len(self._meta)))
+        other._position = 0
+        return other
 
     @property
     def actions(self) -> list[str]:

@@ -72,8 +72,7 @@ class ExportPanel:
         finally:
             self._lock.release()
         client = getattr(event, "client", None)
-        clients = [client] if client is not None else list(
-            self.app.server.get_clients().values())
+        clients = [client] if client is not None else self.app.clients()
         for target in clients:
             target.send_file_download(filename, content, save_immediately=True)
         self.status.content = f"{filename}: {len(content) / 1e6:.1f} MB"

@@ -4,8 +4,10 @@
 sentence, k (1 to 32), T frames (30 to 120), the seed, a Generate button (Enter in the
 sentence box does the same), an "Attention" checkbox and a status line. Generating runs
 ``generator.generate(app.scene, sentence, k=k, frames=T, seed=seed)`` in a thread of its own
-(viser's callbacks return at once; one generation at a time, a click while one runs is
-refused in the status line), then shows the result through the app like any other motions:
+(viser's callbacks return at once; one generation at a time per tab, a click while one
+runs is refused in the status line; tabs sharing one model through ``TakingTurns`` wait
+for each other, saying so), then shows the result through the app like any other motions
+(a result whose tab closed meanwhile is dropped):
 
 - the k motions on the timeline (``app.set_motions``, replacing the previous ones; motions
   of ``--motion`` files stay beside them), played from the first frame;
@@ -23,12 +25,13 @@ line (``UserError``); nothing is registered.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import html
 import logging
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -54,13 +57,41 @@ STRUCTURE = ("wall", "floor", "ceiling")  # never the target of a sentence
 NAME = "generated"  # tracks are generated[0], generated[1], ...
 READY = "_type a sentence, then Generate (or Enter)_"
 WORKING = "_generating…_"
+WAITING = "_waiting for another tab's generation…_"
 
 
 class MotionGenerator(Protocol):
     """What the panel needs of ``humanise.model.generator.Generator``."""
 
-    def generate(self, scene: Scene, text: str, k: int = ..., frames: int = ...,
+    def generate(self, scene: Scene, text: str, *, k: int = ..., frames: int = ...,
                  seed: int = ..., refine: bool = ...) -> Generation: ...
+
+
+class TakingTurns:
+    """One model shared by several tabs: their generations run one at a time (a torch
+    model is not for two threads at once, and two would only halve each other's cores)."""
+
+    def __init__(self, generator: MotionGenerator) -> None:
+        self.generator = generator
+        self._turn = threading.Lock()
+
+    @contextlib.contextmanager
+    def turn(self, waiting: Callable[[], None] = lambda: None) -> Iterator[MotionGenerator]:
+        """The model, once no other generation runs; ``waiting()`` is called first when
+        one does."""
+        if not self._turn.acquire(blocking=False):
+            waiting()
+            self._turn.acquire()
+        try:
+            yield self.generator
+        finally:
+            self._turn.release()
+
+    def generate(self, scene: Scene, text: str, *, k: int = DEFAULT_K,
+                 frames: int = DEFAULT_FRAMES, seed: int = DEFAULT_SEED,
+                 refine: bool = True) -> Generation:
+        with self.turn() as model:
+            return model.generate(scene, text, k=k, frames=frames, seed=seed, refine=refine)
 
 
 def load_generator(checkpoint: str | Path | None, device: str = "cpu") -> Generator:
@@ -248,16 +279,22 @@ class GeneratePanel:
         return True
 
     def _run(self, request: Request) -> None:
+        status = ""
         try:
-            self.status.content = self.generate(request)
+            status = self.generate(request)
         except UserError as error:
-            self.status.content = f"⚠ {html.escape(str(error))}"
+            status = f"⚠ {html.escape(str(error))}"
         except Exception as error:  # a bug, not the user's: keep the viewer up, say so
-            log.exception("generation failed")
-            self.status.content = (f"⚠ generation failed: {type(error).__name__}: "
-                                   f"{html.escape(str(error))} (see the log)")
+            if self.app.closed:  # the tab went away while its result was being shown
+                log.info("a closed tab's generation was dropped (%s)", error)
+            else:
+                log.exception("generation failed")
+                status = (f"⚠ generation failed: {type(error).__name__}: "
+                          f"{html.escape(str(error))} (see the log)")
         finally:
-            self.button.disabled = False
+            if not self.app.closed:  # a closed tab's controls are gone with it
+                self.status.content = status
+                self.button.disabled = False
             self._busy.release()
 
     def generate(self, request: Request) -> str:
@@ -270,15 +307,29 @@ class GeneratePanel:
                             "the armchair'")
         if scene is None or scene.num_points == 0:
             raise UserError("no scene to generate in: start the viewer with --scene")
-        start = time.perf_counter()
-        generation = self.generator.generate(scene, text, k=request.k,
-                                             frames=request.frames, seed=request.seed,
-                                             refine=self.refine)
+        shared = self.generator if isinstance(self.generator, TakingTurns) else None
+        with (shared.turn(self._waiting) if shared is not None
+              else contextlib.nullcontext(self.generator)) as model:
+            if self.app.closed:  # the tab went away while it waited for its turn
+                log.info("the tab closed before generating %r: nothing generated", text)
+                return ""
+            if shared is not None:
+                self.status.content = WORKING
+            start = time.perf_counter()  # the time taken, not the time waited
+            generation = model.generate(scene, text, k=request.k, frames=request.frames,
+                                        seed=request.seed, refine=self.refine)
         seconds = time.perf_counter() - start
+        if self.app.closed:
+            log.info("the tab closed while generating %r: result dropped", text)
+            return ""
         if self.app.scene is not scene:
             raise UserError("the scene changed while generating: generate again")
         shown = self.show(generation, scene, seconds, started=start)
         return _status(shown)
+
+    def _waiting(self) -> None:
+        if not self.app.closed:
+            self.status.content = WAITING
 
     def show(self, generation: Generation, scene: Scene, seconds: float = 0.0,
              started: float | None = None) -> Shown:

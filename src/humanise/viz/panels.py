@@ -69,7 +69,7 @@ def _vec3(values: Any) -> tuple[float, float, float]:
 def _box(app: ViewerApp, name: str, obj: SceneObject, color: tuple[int, int, int],
          opacity: float | None = None) -> Any:
     size = np.maximum(np.asarray(obj.size, dtype=np.float64), 0.01)
-    return app.server.scene.add_box(
+    return app.nodes.add_box(
         name, color=color, dimensions=_vec3(size), wireframe=opacity is None,
         opacity=opacity, wxyz=yaw_wxyz(float(obj.yaw)),
         position=_vec3(obj.center), cast_shadow=False, receive_shadow=False)
@@ -136,11 +136,12 @@ class ScenePanel:
         if self._drawn is not None and all(a is b for a, b in zip(state, self._drawn,
                                                                   strict=True)):
             return
+        new_scene = self._drawn is None or scene is not self._drawn[0]
         self._drawn = state
         for cloud in self.clouds.values():
             cloud.remove()
         self.clouds, self.indices = {}, {}
-        self.app.server.scene.add_grid("/grid", width=10.0, height=10.0, plane="xy",
+        self.app.nodes.add_grid("/grid", width=10.0, height=10.0, plane="xy",
                                        visible=scene is None or scene.num_points == 0)
         if scene is None or scene.num_points == 0:
             self.info.content = "no scene"
@@ -161,13 +162,12 @@ class ScenePanel:
         for name, index in self.indices.items():
             if not len(index):  # e.g. a room without a ceiling, seen from its open side
                 continue
-            self.clouds[name] = self.app.server.scene.add_point_cloud(
+            self.clouds[name] = self.app.nodes.add_point_cloud(
                 f"/scene/{name}", np.asarray(scene.points[index], dtype=np.float32),
                 colors[index], point_size=self.size_slider.value / 100, precision="float32",
                 point_shading="flat", visible=name == "shown" or self.show_hidden.value)
-        camera = self.app.server.initial_camera
-        camera.look_at = _vec3(view.look_at)
-        camera.position = _vec3(view.position)
+        if new_scene:  # new motions in the same room leave the tab's camera where it is
+            self.app.set_camera(_vec3(view.look_at), _vec3(view.position))
         # Sent after the points, so the browser shows it once it has them.
         self.info.content = (f"`{html.escape(scene.scene_id)}`: {scene.num_points} points "
                              f"({len(sent)} shown), {len(scene.objects)} objects")
@@ -233,11 +233,11 @@ class HighlightPanel:
             return
         if highlight.centre is not None:
             centre = _vec3(highlight.centre)
-            self.marker = self.app.server.scene.add_icosphere(
+            self.marker = self.app.nodes.add_icosphere(
                 "/highlight/centre/sphere", radius=CENTRE_RADIUS, color=palette.TARGET_COLOR,
                 position=centre, cast_shadow=False, receive_shadow=False)
             self.handles.append(self.marker)
-            self.handles.append(self.app.server.scene.add_label(
+            self.handles.append(self.app.nodes.add_label(
                 "/highlight/centre/label", "predicted target",
                 position=(centre[0], centre[1], centre[2] + 2 * CENTRE_RADIUS),
                 anchor="bottom-center"))
@@ -254,7 +254,7 @@ class HighlightPanel:
             self.handles.append(_box(self.app, f"{name}/box", obj, color))
             self.handles.append(_box(self.app, f"{name}/fill", obj, color, opacity=0.15))
             top = np.array([obj.center[0], obj.center[1], obj.top_z + 0.1])
-            self.handles.append(self.app.server.scene.add_label(
+            self.handles.append(self.app.nodes.add_label(
                 f"{name}/label", f"{role}: {obj.label} ({obj.id})",
                 position=_vec3(top), anchor="bottom-center"))
 
@@ -367,7 +367,7 @@ class TimelinePanel:
         self.frame_slider.value = min(self.app.frame, max(total - 1, 0))
         for k, track in enumerate(tracks):
             t = min(self.app.frame, track.num_frames - 1)
-            self.meshes.append(self.app.server.scene.add_mesh_simple(
+            self.meshes.append(self.app.nodes.add_mesh_simple(
                 f"/motions/{k}/body", track.vertices[t], track.faces.astype(np.uint32),
                 color=track.color, flat_shading=False, position=self._offset(k),
                 visible=self._visible(k)))
@@ -404,7 +404,7 @@ class TimelinePanel:
                 continue
             every = max(int(self.ghost_every.value), -(-track.num_frames // MAX_GHOSTS))
             for t in range(0, track.num_frames, every):
-                self.ghosts.append(self.app.server.scene.add_mesh_simple(
+                self.ghosts.append(self.app.nodes.add_mesh_simple(
                     f"/motions/{k}/ghost/{t}", track.vertices[t],
                     track.faces.astype(np.uint32), color=track.color, opacity=0.25,
                     position=self._offset(k), cast_shadow=False, receive_shadow=False))

@@ -11,7 +11,9 @@ more object passed to ``ViewerApp(..., panels=[...])`` or ``app.add_panel``; it 
 is shown through ``set_scene``, ``set_motions``, ``set_playing``, ``set_highlight``,
 ``set_point_weights`` and ``set_caption`` (safe to call from any thread).
 
-The server binds to 127.0.0.1 unless told otherwise.
+An app draws either into one browser tab (``client=``: ``humanise.viz.tabs`` gives every tab
+an app of its own, as ``humanise view`` does) or, without a client, into every tab at once
+(one shared view, e.g. for a script). The server binds to 127.0.0.1 unless told otherwise.
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ DEFAULT_PORT = 8080
 
 class Panel(Protocol):
     """A part of the viewer's GUI: ``build`` adds its controls (under ``app.gui``) and scene
-    nodes (under ``app.server.scene``) and connects to the app's signals."""
+    nodes (under ``app.nodes``) and connects to the app's signals."""
 
     def build(self, app: ViewerApp) -> None: ...
 
@@ -113,12 +115,15 @@ class ViewerApp:
         panels: the panels, built in order by ``build``.
         lod: body mesh shown: ``full`` or ``proxy``.
         model_loader: body model of a backend name (default ``humanise.body.load``).
+        client: the browser tab this app draws into; None: every tab.
     """
 
     def __init__(self, server: viser.ViserServer, panels: Sequence[Panel] = (),
                  lod: LevelOfDetail = "full",
-                 model_loader: Callable[[str], BodyModel] | None = None) -> None:
+                 model_loader: Callable[[str], BodyModel] | None = None,
+                 client: viser.ClientHandle | None = None) -> None:
         self.server = server
+        self.client = client
         self.lod = lod
         self.panels: list[Panel] = list(panels)
         self._model_loader = model_loader
@@ -139,10 +144,40 @@ class ViewerApp:
         self.point_weights_changed = Signal()
         self.caption_changed = Signal()
         self.stopping = threading.Event()
+        self._ready = threading.Event()
 
     @property
     def gui(self) -> Any:
-        return self.server.gui
+        """The GUI the panels add controls to: the tab's, or every tab's."""
+        return (self.client or self.server).gui
+
+    @property
+    def nodes(self) -> Any:
+        """The 3D scene graph the panels draw into: the tab's, or every tab's."""
+        return (self.client or self.server).scene
+
+    @property
+    def closed(self) -> bool:
+        """Whether the app was closed (its tab went away, or the viewer stopped)."""
+        return self.stopping.is_set()
+
+    def set_camera(self, look_at: tuple[float, float, float],
+                   position: tuple[float, float, float]) -> None:
+        """Point the tab's camera (or every tab's initial one) at ``look_at``."""
+        if self.client is None:
+            camera = self.server.initial_camera
+            camera.look_at = look_at
+            camera.position = position
+            return
+        # a tab's camera moves its look-at point along with its position: position first
+        self.client.camera.position = position
+        self.client.camera.look_at = look_at
+
+    def clients(self) -> list[viser.ClientHandle]:
+        """The browser tabs this app shows in."""
+        if self.client is not None:
+            return [self.client]
+        return list(self.server.get_clients().values())
 
     def build(self) -> ViewerApp:
         """Build every panel (once), then show the current state."""
@@ -155,7 +190,13 @@ class ViewerApp:
             self.playing_changed.emit()
             self.highlight_changed.emit()
             self.caption_changed.emit()
+            self._ready.set()
         return self
+
+    @property
+    def built(self) -> bool:
+        """Whether ``build`` has run to its end (every panel built, the state shown)."""
+        return self._ready.is_set()
 
     def add_panel(self, panel: Panel) -> Panel:
         self.panels.append(panel)
@@ -268,10 +309,15 @@ class ViewerApp:
         if self._built:
             self.caption_changed.emit()
 
-    def stop(self) -> None:
-        """Stop playback threads and the server."""
+    def close(self) -> None:
+        """Stop the app's playback threads; the server goes on (other tabs)."""
         self.stopping.set()
-        self.server.stop()
+
+    def stop(self) -> None:
+        """Stop playback threads and, for an app of every tab, the server."""
+        self.close()
+        if self.client is None:
+            self.server.stop()
 
 
 def make_server(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,
