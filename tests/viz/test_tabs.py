@@ -103,6 +103,7 @@ def test_a_tab_closed_mid_generation_and_a_second_request(tabbed, generator, roo
         panel_a.text.value, panel_a.frames.value = FIRST, 30
         panel_b.text.value, panel_b.frames.value = SECOND, 30
         assert panel_a.request() is not None  # holds the model, held at the gate
+        wait_until(lambda: panel_a.generator.busy)
         assert panel_a.request() is None and "still generating" in panel_a.status.content
         assert panel_b.request() is not None  # another tab: it waits for its turn
         wait_until(lambda: panel_b.status.content == WAITING)

@@ -75,6 +75,11 @@ class TakingTurns:
         self.generator = generator
         self._turn = threading.Lock()
 
+    @property
+    def busy(self) -> bool:
+        """Whether a generation has the model now (the next one will wait)."""
+        return self._turn.locked()
+
     @contextlib.contextmanager
     def turn(self, waiting: Callable[[], None] = lambda: None) -> Iterator[MotionGenerator]:
         """The model, once no other generation runs; ``waiting()`` is called first when
