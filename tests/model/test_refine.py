@@ -1,6 +1,7 @@
 """Refinement after decoding, on hand-built rooms with a real body: it pushes a body out of
-a box it stands in, leaves a clean motion where it is, puts a seated pelvis on the seat, and
-keeps a body inside the room's walls."""
+a box it stands in, leaves a clean motion where it is, puts a seated pelvis on the seat,
+keeps a body inside the room's walls, and holds feet that glide over the floor (by the
+evaluation's skating measure)."""
 
 from __future__ import annotations
 
@@ -126,3 +127,24 @@ def test_a_body_behind_a_wall_comes_back_into_the_room(refiner, anny_model):
     assert collisions(refiner, obstacles, target.group, after) < collisions(
         refiner, obstacles, target.group, before)
     assert float(after[..., 1].max()) < float(before[..., 1].max())  # moved away, into -y
+
+
+def test_feet_gliding_over_the_floor_are_held(refiner, anny_model):
+    from humanise.eval.runner import foot_skating_ratio
+
+    rng = np.random.default_rng(3)
+    scene, obstacles = setting([(kit.table(rng), (0.0, 1.0), 0.0)])
+    table = scene.objects[-1]
+    target = RefineTarget.prepare(scene, table, "walk", obstacles)
+    # a still pose that glides 3 cm a frame (0.9 m/s) towards the table, feet down
+    near_edge = table.center[1] - table.size[1] / 2 - 0.3
+    trans, rotations = standing(anny_model, 0.0, float(near_edge), np.pi / 2)
+    trans[..., 1] += torch.linspace(-0.03 * (FRAMES - 1), 0.0, FRAMES)
+    rig = refiner.rig.prepare(anny_model.default_betas(1))
+    before = refiner.rig(rig, trans, rotations)[1].numpy()
+    new_trans, new_rot, terms = refiner.refine([target] * 2, trans, rotations,
+                                               anny_model.default_betas(1))
+    after = refiner.rig(rig, new_trans, new_rot)[1].numpy()
+    assert foot_skating_ratio(before, 0.0) > 0.9  # every frame step skates
+    assert foot_skating_ratio(after, 0.0) < 0.5 * foot_skating_ratio(before, 0.0)
+    assert terms["feet_after"] < 0.5 * terms["feet_before"]

@@ -62,6 +62,9 @@ class RefineConfig:
     feet: float = 2.0
     prior: float = 1.0
     smooth: float = 1.0
+    toe_height: float = 0.07
+    """Foot joints lower than this over the floor in the decoded motion are held in place
+    too (the skating metric counts a foot below 5 cm moving faster than 0.5 m/s)."""
     pelvis_band: tuple[float, float] = (0.08, 0.30)
     """Where the pelvis joint should end above the surface (success allows -0.05 to
     0.40 m)."""
@@ -162,6 +165,7 @@ class Refiner:
         self._fraction = torch.as_tensor(caps.fraction, dtype=torch.float32)
         self.radius = torch.as_tensor(caps.radius, dtype=torch.float32)
         self._ankles = [joint_index("left_ankle"), joint_index("right_ankle")]
+        self._toes = [joint_index("left_foot"), joint_index("right_foot")]
 
     def capsule_samples(self, joints: Float[Tensor, "... 22 3"]) -> Float[Tensor, "... S 3"]:
         """The capsules' axis samples (``Capsules.samples``, differentiable)."""
@@ -199,6 +203,9 @@ class Refiner:
             _, joints0 = self.rig(rig, trans_j, rotations_j)
             ankle_z = joints0[..., self._ankles, 2]
             planted = ankle_z <= ankle_z.min(dim=1, keepdim=True).values + 0.05  # [K, T, 2]
+            # the skating metric's feet: foot joints low over the floor (eval.runner)
+            floor = torch.as_tensor([t.floor_z for t in targets], dtype=joints0.dtype)
+            low_toes = joints0[..., self._toes, 2] - floor[:, None, None] < cfg.toe_height
         boxes = _Boxes(targets)
         nearest = None
         first: dict[str, float] = {}
@@ -210,7 +217,7 @@ class Refiner:
             if nearest is None or step % cfg.requery_every == 0:
                 nearest = _nearest_points(targets, samples.detach())
             terms = self._terms(boxes, action, joints, r_new, samples, nearest, planted,
-                                anchor_j, d_trans, d_orient, d_pose)
+                                anchor_j, d_trans, d_orient, d_pose, low_toes)
             total = sum(getattr(cfg, name) * value for name, value in terms.items())
             if step == 0:
                 first = {name: float(v.detach()) for name, v in terms.items()}
@@ -227,8 +234,8 @@ class Refiner:
 
     def _terms(self, boxes: _Boxes, action: str, joints: Tensor, rotations: Tensor,
                samples: Tensor, nearest: tuple[Tensor, Tensor, Tensor], planted: Tensor,
-               anchor: int, d_trans: Tensor, d_orient: Tensor, d_pose: Tensor
-               ) -> dict[str, Tensor]:
+               anchor: int, d_trans: Tensor, d_orient: Tensor, d_pose: Tensor,
+               low_toes: Tensor) -> dict[str, Tensor]:
         k = len(joints)
         points, normals, valid = nearest
         radius = self.radius.expand(samples.shape[:-1])
@@ -240,7 +247,11 @@ class Refiner:
         slide = (ankles[:, 1:, :, :2] - ankles[:, :-1, :, :2]).norm(dim=-1)
         held = planted[:, 1:] & planted[:, :-1]
         under = (boxes.floor_z[:, None, None] + 0.04 - ankles[..., 2]).clamp(min=0)
-        feet = ((slide * held).square().sum() + under.square().sum()) / k
+        toes = joints[..., self._toes, :2]
+        toe_slide = (toes[:, 1:] - toes[:, :-1]).norm(dim=-1)
+        toe_held = low_toes[:, 1:] & low_toes[:, :-1]
+        feet = ((slide * held).square().sum() + under.square().sum()
+                + (toe_slide * toe_held).square().sum()) / k
         prior = (d_trans.square().sum() + 0.5 * d_orient.square().sum()
                  + 0.1 * d_pose.square().sum()) / k
         smooth = sum((d[:, 1:] - d[:, :-1]).square().sum()
