@@ -119,10 +119,15 @@ def test_the_heads_losses_know_the_category_and_the_anchor():
     bad = ObjectGrounding(torch.zeros(1, 4, 8), logits, -good.category_logits,
                           torch.tensor([[-9.0, -9.0, -9.0, 9.0]]))
     anchors = torch.tensor([[10, -1]])
-    low, high = (object_terms(g, target, objects, anchors) for g in (good, bad))
+
+    def terms(g: ObjectGrounding, target, anchors):
+        return object_terms(g.logits, g.category_logits, g.anchor_logits, target, objects,
+                            anchors)
+
+    low, high = (terms(g, target, anchors) for g in (good, bad))
     assert low["object_category"] < 1e-3 and high["object_category"] > 8
     assert low["object_anchor"] < 1e-3 and high["object_anchor"] > 17
     # without anchors (a sentence without a relation) there is no anchor term
-    assert "object_anchor" not in object_terms(good, target, objects, torch.tensor([[-1]]))
+    assert "object_anchor" not in terms(good, target, torch.tensor([[-1]]))
     # a target that is not among the objects: no terms at all
-    assert object_terms(good, torch.tensor([-1]), objects, anchors) == {}
+    assert terms(good, torch.tensor([-1]), anchors) == {}

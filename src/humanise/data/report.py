@@ -54,11 +54,13 @@ WORST = 10  # samples listed by non-target penetration
 def sample_quality(motion: Motion, target_id: int, anchor_frame: int, floor_z: float,
                    scene: Scene, model: BodyModel, tree: cKDTree | None = None,
                    vertices: np.ndarray | None = None,
-                   frame_step: int = FRAME_STEP) -> dict[str, float]:
+                   frame_step: int = FRAME_STEP,
+                   floor_map: FloorMap | None = None) -> dict[str, float]:
     """The quality measures (see the module doc) of a motion in ``scene`` acting on the
     object ``target_id`` at ``anchor_frame``, the floor at ``floor_z``; ``vertices
     [T,V,3]``: its proxy meshes when already posed; the collision measures look at every
-    ``frame_step``-th frame."""
+    ``frame_step``-th frame. ``tree`` and ``floor_map``: the scene's, when the caller
+    judges several motions in it."""
     solid = scene.semantic_ids != FLOOR
     points = scene.points[solid].astype(np.float64)
     tree = tree if tree is not None else cKDTree(points)
@@ -76,7 +78,7 @@ def sample_quality(motion: Motion, target_id: int, anchor_frame: int, floor_z: f
     skating = (measures.foot_skating(lifted, reg.left_foot)
                + measures.foot_skating(lifted, reg.right_foot))
     target_points = scene.points[np.isin(scene.instance_ids, group)].astype(np.float64)
-    floor = FloorMap.from_scene(scene)
+    floor = floor_map if floor_map is not None else FloorMap.from_scene(scene)
     centres = vertices[::frame_step].mean(1)[:, :2]
     outside = float("nan") if floor is None else float((~floor.inside(centres)).mean())
     return {"outside_room_rate": outside,
@@ -114,10 +116,12 @@ def build_report(dataset: Dataset, model: BodyModel, progress: bool = True) -> d
     for scene_id, indices in by_scene.items():
         scene = dataset.scene(scene_id)
         tree = cKDTree(scene.points[scene.semantic_ids != FLOOR].astype(np.float64))
+        floor_map = FloorMap.from_scene(scene)
         for i in indices:
             record = dataset[i]
             q = sample_quality(record.motion, record.target_object_id, record.anchor_frame,
-                               float(record.T_scene_motion[2, 3]), scene, model, tree)
+                               float(record.T_scene_motion[2, 3]), scene, model, tree,
+                               floor_map=floor_map)
             worst.append({"sample_id": record.sample_id, "text": record.text,
                           "nontarget_penetration_rate": q["nontarget_penetration_rate"],
                           "nontarget_depth_m": q["nontarget_depth_m"]})

@@ -37,6 +37,7 @@ from humanise.eval.metrics import (
 from humanise.eval.success import SuccessTest
 from humanise.geometry.triangles import vertex_faces
 from humanise.motion.types import Motion
+from humanise.scene.floor_map import FloorMap
 from humanise.synth.actions.base import footprint_distance
 
 BASELINES = ("none", "gt-action", "gt-action-target")
@@ -155,9 +156,10 @@ def _case_figures(case: EvalCase, motions: list[Motion], bodies: Bodies,
     quality = []
     checked = judged[:options.plausibility_samples]
     posed = list(bodies.clip_meshes(checked)) if checked else []
+    floor_map = FloorMap.from_scene(case.scene) if checked else None
     for motion, vertices in zip(checked, posed, strict=True):
         q = sample_quality(motion, case.target.id, anchor, case.floor_z, case.scene,
-                           bodies.model, tree, vertices, FRAME_STEP)
+                           bodies.model, tree, vertices, FRAME_STEP, floor_map)
         q["target_contact"] = float(q["target_distance_m"] <= CONTACT_M)
         quality.append(q)
     for key in PLAUSIBILITY:

@@ -16,7 +16,6 @@ from torch.nn import functional as F
 
 from humanise.model.config import LossConfig
 from humanise.model.network import HumaniseCVAE, Output
-from humanise.model.object_grounder import ObjectGrounding
 from humanise.model.objects import ObjectBatch
 
 MarkersFn = Callable[[Tensor, Tensor, Tensor], Tensor]
@@ -68,18 +67,19 @@ def cvae_loss(model: HumaniseCVAE, out: Output, *, motion: Float[Tensor, "B T D"
         labels = model.target_tokens(cond, target_id, target_centre)
         terms["grounding"] = -(labels * cond.grounding_logits.log_softmax(-1)).sum(-1).mean()
     if cond.object_logits is not None and out.target_object is not None:
-        grounding = ObjectGrounding(cond.object_tokens, cond.object_logits,  # type: ignore
-                                    cond.category_logits, cond.anchor_logits)
-        terms.update(object_terms(grounding, out.target_object, objects, anchor_ids))
+        terms.update(object_terms(cond.object_logits, cond.category_logits,
+                                  cond.anchor_logits, out.target_object, objects, anchor_ids))
     total = sum(getattr(weights, name) * value for name, value in terms.items())
     return {"loss": total, **terms}  # type: ignore[dict-item]
 
 
-def object_terms(grounding: ObjectGrounding, target_object: Int[Tensor, " B"],
+def object_terms(logits: Float[Tensor, "B O"], category_logits: Tensor | None,
+                 anchor_logits: Tensor | None, target_object: Int[Tensor, " B"],
                  objects: ObjectBatch | None, anchor_ids: Int[Tensor, "B A"] | None
                  ) -> dict[str, Tensor]:
-    """The object grounder's terms (unweighted): cross-entropy of the target over the
-    objects (rows whose target is among them), and with a relation scorer the binary
+    """The object grounder's terms (unweighted; ``ObjectGrounding``'s logits): cross-entropy
+    of the target over the objects (rows whose target is among them), and with a relation
+    scorer (its category and anchor logits not None) the binary
     cross-entropy of its category head (is each object of the target's label? padded rows
     out) and the cross-entropy of its anchor head (the anchors share the target; rows
     without anchors out)."""
@@ -87,24 +87,24 @@ def object_terms(grounding: ObjectGrounding, target_object: Int[Tensor, " B"],
     found = target_object >= 0
     if not bool(found.any()):
         return terms
-    terms["object_grounding"] = F.cross_entropy(grounding.logits[found], target_object[found])
+    terms["object_grounding"] = F.cross_entropy(logits[found], target_object[found])
     if objects is None:
         return terms
-    if grounding.category_logits is not None:
+    if category_logits is not None:
         features = objects.label_features[found]
         target = features[torch.arange(len(features)), target_object[found]]
         same = (features == target[:, None]).all(-1)
         real = objects.mask[found]
         terms["object_category"] = F.binary_cross_entropy_with_logits(
-            grounding.category_logits[found][real], same[real].float())
-    if grounding.anchor_logits is not None and anchor_ids is not None:
+            category_logits[found][real], same[real].float())
+    if anchor_logits is not None and anchor_ids is not None:
         named = (objects.ids[:, :, None] == anchor_ids[:, None, :]) & (anchor_ids[:, None] >= 0)
         is_anchor = named.any(-1) & objects.mask
         rows = is_anchor.any(1)
         if bool(rows.any()):
             share = is_anchor[rows].float()
             share = share / share.sum(1, keepdim=True)
-            log_p = grounding.anchor_logits[rows].log_softmax(-1)
+            log_p = anchor_logits[rows].log_softmax(-1)
             log_p = log_p.masked_fill(~objects.mask[rows], 0.0)
             terms["object_anchor"] = -(share * log_p).sum(-1).mean()
     return terms

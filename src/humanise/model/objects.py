@@ -27,13 +27,13 @@ STRUCTURE = frozenset(NYU40_IDS[n] for n in ("wall", "floor", "ceiling"))
 """NYU40 classes that are never objects to ground (they are not furniture one acts on)."""
 
 
-
 def groundable(obj) -> bool:
     """Whether a sentence's target may be this object: not the room's shell (by class, or
     by a label ``SHELL_LABELS`` names: the real living room's "walls" are NYU40 otherprop),
     with points."""
     return (obj.nyu40 not in STRUCTURE and obj.label.strip().lower() not in SHELL_LABELS
             and len(obj.point_indices) > 0)
+
 
 UNLABELLED = frozenset({"", "unknown", "object", "unlabelled", "unlabeled"})
 """Labels that name nothing: such an object grounds by its shape and relations alone."""

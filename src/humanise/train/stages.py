@@ -121,7 +121,8 @@ def grounding_loss(model: HumaniseCVAE, batch: Batch, config: TrainConfig
     if grounding is None:
         return {"loss": torch.zeros((), requires_grad=True)}
     target = model.true_object(batch.scene, batch.target_id)
-    terms = object_terms(grounding, target, batch.scene.objects, batch.anchor_ids)
+    terms = object_terms(grounding.logits, grounding.category_logits, grounding.anchor_logits,
+                         target, batch.scene.objects, batch.anchor_ids)
     total = sum(getattr(config.loss, name) * value for name, value in terms.items())
     found = target >= 0
     right = (grounding.logits.argmax(-1) == target)[found].float()

@@ -142,7 +142,7 @@ class ScenePanel:
             cloud.remove()
         self.clouds, self.indices = {}, {}
         self.app.nodes.add_grid("/grid", width=10.0, height=10.0, plane="xy",
-                                       visible=scene is None or scene.num_points == 0)
+                                visible=scene is None or scene.num_points == 0)
         if scene is None or scene.num_points == 0:
             self.info.content = "no scene"
             self._draw_boxes()
