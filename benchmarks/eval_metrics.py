@@ -33,7 +33,7 @@ from humanise.eval.metrics import (
     average_pairwise_distance,
 )
 from humanise.eval.success import SuccessTest
-from humanise.model.config import ACTIONS
+from humanise.synth.actions import names
 
 
 class Timer:
@@ -92,7 +92,7 @@ def measure(data: Path, split: str, count: int, checkpoint: Path | None) -> dict
             recognizer = Recognizer.load(checkpoint)
         except Exception:  # noqa: BLE001 (a run without one: skip its timing)
             recognizer = None
-    cases = split_cases(data, split, ACTIONS, 120, limit=count)
+    cases = split_cases(data, split, names(), 120, limit=count)
     bodies = runner.Bodies()
     rng = np.random.default_rng(0)
     timer = Timer()
@@ -121,7 +121,7 @@ def measure(data: Path, split: str, count: int, checkpoint: Path | None) -> dict
             average_pairwise_distance(markers)
         test = SuccessTest(case, bodies.feet, tree)
         with timer("success_10_samples_ms"):
-            [test(joints[i, a, 0], judged[i].global_orient[a], meshes[i], bodies.faces,
+            [test(joints[i], judged[i].global_orient, a, meshes[i], bodies.faces,
                   bodies.around) for i in range(len(judged))]
         with timer("plausibility_1_sample_ms"):
             sample_quality(judged[1], case.target.id, a, 0.0, case.scene, bodies.model, tree,

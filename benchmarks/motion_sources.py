@@ -14,7 +14,7 @@ from pathlib import Path
 
 from humanise import body
 from humanise.motion.bvh import import_bvh
-from humanise.motion.generators import procedural
+from humanise.synth.actions import procedural
 
 REALDATA = Path(__file__).resolve().parents[2] / "shared" / "realdata"
 

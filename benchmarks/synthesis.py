@@ -25,6 +25,7 @@ import numpy as np
 from humanise.data import open_dataset
 from humanise.data.format import motion_path, prepared_path, read_stats
 from humanise.motion import load_motion
+from humanise.synth.actions import names
 from humanise.synth.align import AlignConfig, evaluate, prepare_scene
 from humanise.synth.config import SynthConfig
 from humanise.synth.pipeline import synthesize
@@ -58,10 +59,10 @@ def pruning(out: Path, per_action: int = 3) -> dict:
     result: dict = {}
     total_fast = total_full = 0.0
     same = True
-    for action in ("walk", "sit", "stand_up", "lie_down"):
+    for action in names():
         fast_s = full_s = 0.0
         cases = 0
-        clips = [m for m in motions if m.startswith(action)]
+        clips = [m for m in motions if m.startswith(f"{action}_")]
         for k, (scene, ps) in enumerate(zip(scenes, prepared_scenes, strict=True)):
             targets = [o for o in scene.objects if usable(o, action)]
             if cases == per_action or not clips:
@@ -104,6 +105,8 @@ def yield_figures(out: Path) -> dict:
     yields = dataset_yield(dataset.manifest, pair_stats(dataset))
     counts = Counter(r.action for r in dataset.metadata())
     return {"usable_pairs_with_a_sample": {a: round(v["share"] or 0.0, 3)
+                                           for a, v in yields.items()},
+            "fitted_pairs_with_a_sample": {a: round(v["share_of_fitted"] or 0.0, 3)
                                            for a, v in yields.items()},
             "share_of_dataset": {a: round(n / max(len(dataset), 1), 3)
                                  for a, n in counts.items()}}

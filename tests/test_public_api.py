@@ -35,7 +35,7 @@ def test_load_scene_and_motions_round_trip(tmp_path):
     scene = humanise.load_scene("procedural:3")
     assert isinstance(scene, humanise.Scene) and scene.num_points > 1000
     assert scene.scene_id == humanise.load_scene("procedural:3").scene_id
-    from humanise.motion import procedural
+    from humanise.synth.actions import procedural
 
     clips = [procedural("walk", seed) for seed in (0, 1)]
     frames = min(c.num_frames for c in clips)

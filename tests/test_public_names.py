@@ -12,7 +12,8 @@ def test_procedural_functions_are_not_shadowed_by_subpackages():
     for module in pkgutil.walk_packages(humanise.__path__, "humanise."):
         if not module.name.startswith(("humanise.cli", "humanise.viz", "humanise.__main__")):
             importlib.import_module(module.name)
-    from humanise import motion, scene
+    from humanise import scene
+    from humanise.synth import actions
 
-    assert callable(motion.procedural) and callable(scene.procedural)
+    assert callable(actions.procedural) and callable(scene.procedural)
     assert scene.procedural(0, "office", points_per_m2=200).num_points > 0

@@ -40,7 +40,8 @@ measured rates (none of it is a figure of docs/results.md, whose model saw 600 r
 - training: ``cpu`` preset, 8 epochs over about 2,700 train clips (670 steps): 7-11 min;
 - recogniser: 8 epochs: 1-2 min;
 - evaluation: 120 test cases, 10 samples each (APD over 20, plausibility of 3): 3-6 min;
-- generation and renders: 2 rooms x 4 sentences x 4 samples: 1 min.
+- generation and renders: 2 rooms x up to 5 sentences (sit, walk, lie down, stand up, place
+  something) x 4 samples: about 1 min.
 
 ``DIR/summary.json`` lists every file written and every stage's time. A hidden ``tiny``
 scale shrinks every step to seconds for the tests.
@@ -64,6 +65,7 @@ from typing import Any
 
 from humanise.errors import UserError
 from humanise.io_utils import check_writable_folder, write_text_atomic
+from humanise.synth import actions
 
 LIVING_ROOM_ENV = "HUMANISE_LIVING_ROOM"
 """Path of the real living room's ``living_room.glb``, when it is not in
@@ -74,13 +76,9 @@ LIVING_ROOM = Path("shared") / "realdata" / "living_room" / "living_room.glb"
 PROCEDURAL_ROOM = "procedural:1007"
 FORMAT, VERSION = "humanise.demo", 1
 
-# (action, sentence, object labels in order of preference)
-TEMPLATES: tuple[tuple[str, str, tuple[str, ...]], ...] = (
-    ("sit", "sit on the {}", ("sofa", "armchair", "chair", "stool", "bed")),
-    ("walk", "walk to the {}", ("bookshelf", "television", "desk", "table", "cabinet")),
-    ("lie_down", "lie down on the {}", ("bed", "sofa")),
-    ("stand_up", "stand up from the {}", ("stool", "armchair", "chair", "sofa", "bed")),
-)
+# the actions the demo shows, in this order: each as "<its first verb> the <label>", the
+# label the first of its spec's ``demo_targets`` that the room has
+DEMO_ACTIONS = ("sit", "walk", "lie_down", "stand_up", "place")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -92,7 +90,7 @@ class Scale:
     """Samples per sentence."""
     frames: int = 90
     """Frames per generated motion (30 fps)."""
-    sentences: int = 4
+    sentences: int = 5
     """Sentences per room, at most (one per action the room has an object for)."""
     video_size: tuple[int, int] = (320, 240)
     strip_size: tuple[int, int] = (480, 360)
@@ -170,14 +168,15 @@ def sentences_for(labels: list[str], count: int) -> list[Sentence]:
     seen = Counter(labels)
     used: set[str] = set()
     out = []
-    for action, text, candidates in TEMPLATES:
-        present = [c for c in candidates if c in seen]
+    for action in DEMO_ACTIONS:
+        rules = actions.spec(action)
+        present = [c for c in rules.demo_targets if c in seen]
         if not present:
             continue
         order = sorted(present, key=lambda c: (c in used, seen[c] > 1, present.index(c)))
         label = order[0]
         used.add(label)
-        out.append(Sentence(text.format(label), action, label))
+        out.append(Sentence(f"{rules.verbs[0]} the {label}", action, label))
     return out[:count]
 
 

@@ -223,9 +223,9 @@ def test_sentences_name_objects_the_room_has():
 
     living_room = ["bookshelf", "cabinet", "cabinet", "curtain", "floor", "sofa", "stool",
                    "table", "wall"]
-    assert [s.text for s in sentences_for(living_room, 4)] == [
+    assert [s.text for s in sentences_for(living_room, 5)] == [
         "sit on the sofa", "walk to the bookshelf", "lie down on the sofa",
-        "stand up from the stool"]
+        "stand up from the stool", "place something on the table"]
     assert [s.action for s in sentences_for(["floor", "chair"], 4)] == ["sit", "stand_up"]
     assert sentences_for(["floor", "wall"], 4) == []
     assert len(sentences_for(living_room, 2)) == 2

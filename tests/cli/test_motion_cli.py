@@ -30,17 +30,19 @@ def test_library_writes_every_action_and_resumes(tmp_path):
     folder = tmp_path / "library"
     result = run("motion", "make", "--library", "2", "--out", str(folder))
     assert result.returncode == 0, result.stderr
-    names = sorted(p.name for p in folder.glob("*.npz"))
-    assert names == [f"{a}_{s:05d}.npz" for a in ("lie_down", "sit", "stand_up", "walk")
-                     for s in (0, 1)]
+    from humanise.synth.actions import names
+
+    written = sorted(p.name for p in folder.glob("*.npz"))
+    assert written == sorted(f"{a}_{s:05d}.npz" for a in names() for s in (0, 1))
     before = (folder / "walk_00001.npz").stat().st_mtime_ns
     (folder / "sit_00000.npz").unlink()
     again = run("motion", "make", "--library", "2", "--out", str(folder))
-    assert "wrote 1 clips" in again.stdout and "7 already there" in again.stdout
+    assert "wrote 1 clips" in again.stdout
+    assert f"{2 * len(names()) - 1} already there" in again.stdout
     assert (folder / "walk_00001.npz").stat().st_mtime_ns == before
     # the rewritten clip is the same clip: seeds make the library reproducible
     rewritten = load_motion(folder / "sit_00000.npz")
-    from humanise.motion.generators import procedural
+    from humanise.synth.actions import procedural
 
     np.testing.assert_allclose(rewritten.trans, procedural("sit", 0).trans, atol=1e-6)
 

@@ -17,8 +17,9 @@ from humanise.eval.cases import EvalCase, file_cases, split_cases
 from humanise.eval.metrics import GoalTarget
 from humanise.eval.runner import Bodies, summarise
 from humanise.eval.success import SuccessTest
-from humanise.model.config import ACTIONS
 from humanise.motion import measures
+
+ACTIONS = ("walk", "sit", "stand_up", "lie_down")  # the tiny dataset's
 
 
 @pytest.fixture(scope="module")
@@ -42,9 +43,8 @@ def _judge(case: EvalCase, bodies: Bodies, shift: tuple[float, float, float] = (
     motion = dataclasses.replace(case.truth, trans=case.truth.trans + np.asarray(shift))
     _, joints = bodies.markers_and_joints([motion])
     mesh = bodies.meshes([motion], case.anchor_frame)
-    ok = SuccessTest(case, bodies.feet)(joints[0, case.anchor_frame, 0],
-                           motion.global_orient[case.anchor_frame], mesh[0], bodies.faces,
-                           bodies.around)
+    ok = SuccessTest(case, bodies.feet)(joints[0], motion.global_orient, case.anchor_frame,
+                                        mesh[0], bodies.faces, bodies.around)
     goal = GoalTarget(case.scene.points[np.isin(case.scene.instance_ids, case.target_group)])
     return ok, float(goal.distances(mesh, bodies.faces)[0])
 
@@ -201,3 +201,18 @@ def test_the_living_room_cases_name_its_objects(realdata):
     assert len(cases) >= 10
     assert {c.action for c in cases} == set(ACTIONS)
     assert {c.target.label for c in cases} >= {"sofa", "table", "stool", "bookshelf"}
+
+
+def test_the_living_room_app_c_cases_name_objects_their_actions_suit(realdata):
+    from pathlib import Path
+
+    from humanise.scene import load
+    from humanise.synth.actions import spec
+
+    scene = load(realdata / "living_room" / "living_room.glb")
+    cases = file_cases(Path(__file__).parents[2] / "benchmarks/cases/living_room_app_c.json",
+                       scene)
+    assert {c.action for c in cases} == {"jump_up", "turn_to", "open", "place"}
+    assert all(spec(c.action).usable(c.target) for c in cases)
+    opened = {c.target.id for c in cases if c.action == "open"}
+    assert opened == {o.id for o in scene.objects_of("cabinet")}  # both cabinets

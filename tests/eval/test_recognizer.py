@@ -13,6 +13,7 @@ import torch
 from scipy.spatial.transform import Rotation
 
 from humanise.cli.main import main
+from humanise.data import open_dataset
 from humanise.errors import UserError
 from humanise.eval.feature_stats import diversity, frechet_distance, multimodality
 from humanise.eval.recognizer import (
@@ -23,10 +24,11 @@ from humanise.eval.recognizer import (
     fit,
     motion_features,
 )
-from humanise.model.config import ACTIONS
-from humanise.motion import procedural
 from humanise.motion.measures import rest_pelvis
 from humanise.motion.types import Motion
+from humanise.synth.actions import names, procedural
+
+ACTIONS = ("walk", "sit", "stand_up", "lie_down")  # the tiny dataset's
 
 TRAIN_SEEDS = range(12)
 TEST_SEEDS = range(100, 110)  # never seen in training
@@ -69,8 +71,8 @@ def clips(anny_model):
 @pytest.fixture(scope="module")
 def recognizer(clips):
     features = motion_features(clips["train"])
-    return fit(features, clips["train_y"], config=RecognizerConfig(batch_size=8, epochs=20),
-               seed=0)
+    return fit(features, clips["train_y"], actions=ACTIONS,
+               config=RecognizerConfig(batch_size=8, epochs=20), seed=0)
 
 
 # ------------------------------------------------------------------------------ features
@@ -208,7 +210,8 @@ def test_training_is_seeded(clips):
     features = motion_features(clips["train"][::3])
     labels = clips["train_y"][::3]
     config = RecognizerConfig(batch_size=8, epochs=2)
-    a, b, c = (fit(features, labels, config=config, seed=s).tensors() for s in (1, 1, 2))
+    a, b, c = (fit(features, labels, actions=ACTIONS, config=config, seed=s).tensors()
+               for s in (1, 1, 2))
     assert all(torch.equal(a[k], b[k]) for k in a)
     assert not torch.equal(a["classify.weight"], c["classify.weight"])
 
@@ -248,11 +251,13 @@ def test_train_recognizer_end_to_end(tiny_dataset, tmp_path, capsys):
     assert (run / "recognizer.safetensors").is_file()
     meta = json.loads((run / "recognizer.json").read_text())
     assert meta["kind"] == "recognizer" and meta["seed"] == 1 and meta["epochs"] == 3
-    assert meta["actions"] == list(ACTIONS) and meta["dataset"] == str(tiny_dataset.resolve())
+    # it learns the actions the dataset has, in the registry's order
+    present = {r.action for r in open_dataset(tiny_dataset).metadata()}
+    assert meta["actions"] == [a for a in names() if a in present]
+    assert set(ACTIONS) <= present and meta["dataset"] == str(tiny_dataset.resolve())
     assert meta["val"]["accuracy"] == summary["val_accuracy"]
-    assert set(meta["val"]["per_action"]) <= set(ACTIONS)
+    assert set(meta["val"]["per_action"]) <= present
     # the saved recogniser, on the val clips read by the library, scores what training did
-    from humanise.data import open_dataset
 
     val = [r for r in open_dataset(tiny_dataset) if r.split == "val"]
     labels, _ = Recognizer.load(run).predict([r.motion for r in val],
@@ -264,7 +269,6 @@ def test_train_recognizer_end_to_end(tiny_dataset, tmp_path, capsys):
 
 @pytest.mark.parametrize("case", ["empty", "missing"])
 def test_a_train_split_without_every_action_is_refused(tiny_dataset, tmp_path, capsys, case):
-    from humanise.data import open_dataset
 
     data = tmp_path / "data"
     shutil.copytree(tiny_dataset, data)
@@ -275,7 +279,8 @@ def test_a_train_split_without_every_action_is_refused(tiny_dataset, tmp_path, c
         for record in open_dataset(data).metadata():
             actions.setdefault(record.scene_id, set()).add(record.action)
         scene = min(actions, key=lambda s: (len(actions[s]), s))
-        missing = [a for a in ACTIONS if a not in actions[scene]]
+        present = set().union(*actions.values())
+        missing = [a for a in names() if a in present and a not in actions[scene]]
         assert missing, "every room of the tiny dataset has every action"
         train_scenes, problem = [scene], f"has no {', '.join(missing)} clips"
     manifest = json.loads((data / "manifest.json").read_text())

@@ -15,7 +15,7 @@ import pytest
 import torch
 
 from humanise.body.skeleton import JOINT_NAMES
-from humanise.motion import procedural
+from humanise.synth.actions import procedural
 
 ROOT = Path(__file__).resolve().parents[2]
 BLENDER_PYTHON = Path(os.environ.get("HUMANISE_BLENDER_PYTHON",

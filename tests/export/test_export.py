@@ -13,8 +13,9 @@ import torch
 
 from humanise.body.skeleton import JOINT_NAMES, Y_UP_TO_Z_UP
 from humanise.cli.main import main
-from humanise.motion import measures, procedural, save_motion
+from humanise.motion import measures, save_motion
 from humanise.motion.bvh import forward, import_bvh, read_bvh
+from humanise.synth.actions import procedural
 from tests.export.gltf_reader import accessor, posed_at, read_glb
 
 C = np.array(Y_UP_TO_Z_UP)

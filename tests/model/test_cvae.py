@@ -62,7 +62,7 @@ def test_shapes_through_the_network(fields):
     tokens = config.scene.num_tokens
     assert cond.token_xyz.shape == (batch, tokens, 3)
     assert cond.target_centre.shape == (batch, 3)
-    assert cond.action_logits.shape == (batch, 4)
+    assert cond.action_logits.shape == (batch, len(config.actions))
     if config.fusion == "concat":
         assert cond.attention is None
     else:

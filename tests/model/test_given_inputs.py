@@ -20,6 +20,7 @@ from humanise.model.generator import Generator
 from humanise.model.network import HumaniseCVAE
 from humanise.model.run_config import TrainConfig
 from humanise.scene import procedural
+from humanise.synth.actions import names
 from humanise.train import presets
 from tests.model.test_cvae import TEXT_WIDTH, random_inputs, tiny
 
@@ -115,7 +116,8 @@ def test_a_model_without_given_ignores_the_extra_inputs():
     (("target",), {}, "takes the true target centre"),
     (("action", "target"), {"given_action": torch.tensor([0, 1, 2])},
      "takes the true target centre"),
-    (("action",), {"given_action": torch.tensor([0, 1, 4])}, r"in \[0, 4\)"),
+    (("action",), {"given_action": torch.tensor([0, 1, len(names())])},
+     rf"in \[0, {len(names())}\)"),
     (("action",), {"given_action": torch.tensor([0, 1])}, "expected shape"),
 ])
 def test_a_missing_or_bad_given_input_is_refused(given, kwargs, message):

@@ -9,6 +9,7 @@ import pytest
 
 from humanise.errors import UserError
 from humanise.motion.babel import babel_motions, find_segments, resolve_feature_path
+from humanise.synth.actions import REGISTRY
 from tests.motion.amass_fixture import write_poses, write_stageii
 
 LABELS = {
@@ -44,8 +45,13 @@ def babel_setup(tmp_path):
     return labels, root
 
 
+def categories(*actions: str) -> dict[str, tuple[str, ...]]:
+    """The registry's BABEL categories of ``actions``."""
+    return {a: REGISTRY[a].babel for a in actions}
+
+
 def test_segments_follow_act_cat_and_the_time_window():
-    segments = find_segments(LABELS, ["walk", "sit", "stand_up", "lie_down"])
+    segments = find_segments(LABELS, categories("walk", "sit", "stand_up", "lie_down"))
     found = [(s.babel_sid, s.action, s.start_t, s.end_t) for s in segments]
     assert found == [("101", "walk", 0.5, 2.5), ("101", "sit", 2.6, 4.6),
                      ("102", "walk", 0.0, 2.0), ("103", "lie_down", 0.0, 3.0)]
@@ -63,7 +69,7 @@ def test_feature_paths_resolve_without_the_archive_folder_and_to_stageii(babel_s
 def test_babel_motions_cut_and_label_the_clips(babel_setup, anny_model):
     labels, root = babel_setup
     skipped: Counter[str] = Counter()
-    motions = list(babel_motions([labels], root, ["walk", "sit", "lie_down"], anny_model,
+    motions = list(babel_motions([labels], root, categories("walk", "sit", "lie_down"), anny_model,
                                  skipped))
     assert [(m.action, m.num_frames) for m in motions] == [("walk", 61), ("sit", 61),
                                                           ("lie_down", 91)]
@@ -76,6 +82,6 @@ def test_bad_label_files(tmp_path, anny_model):
     bad = tmp_path / "bad.json"
     bad.write_text("[1, 2]")
     with pytest.raises(UserError, match="not a BABEL label file"):
-        list(babel_motions([bad], tmp_path, ["walk"], anny_model))
+        list(babel_motions([bad], tmp_path, categories("walk"), anny_model))
     with pytest.raises(UserError, match="no BABEL categories for action 'jump'"):
-        find_segments(LABELS, ["jump"])
+        find_segments(LABELS, {"jump": ()})

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from humanise.body.skeleton import joint_index
-from humanise.motion.generators import GENERATORS, procedural
+from humanise.errors import UserError
 from humanise.motion.generators.contact import region_vertices
 from humanise.motion.measures import measure, pose
+from humanise.synth.actions import REGISTRY, procedural
 
 SEEDS = range(8)
 ACTIONS = ("walk", "sit", "stand_up", "lie_down")
@@ -37,9 +38,9 @@ def trunk_angle_from_vertical(joints: np.ndarray) -> np.ndarray:
     return np.degrees(np.arccos(trunk[..., 2] / np.linalg.norm(trunk, axis=-1)))
 
 
-def test_every_action_is_registered():
-    assert set(ACTIONS) <= set(GENERATORS)
-    with pytest.raises(ValueError, match="unknown procedural action 'jump'"):
+def test_every_action_is_registered_with_a_generator():
+    assert all(REGISTRY[a].planner() is not None for a in ACTIONS)
+    with pytest.raises(UserError, match="unknown action 'jump'"):
         procedural("jump", 0)
 
 

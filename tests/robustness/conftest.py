@@ -44,7 +44,7 @@ BABEL_LABELS = {
 
 @pytest.fixture(scope="session")
 def bases(tmp_path_factory, anny_model) -> Bases:
-    from humanise.motion.generators import procedural as procedural_motion
+    from humanise.synth.actions import procedural as procedural_motion
 
     folder = tmp_path_factory.mktemp("robustness_bases")
     scene = procedural(3, "office", points_per_m2=100)

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from humanise.body.skeleton import joint_index
-from humanise.motion.generators import procedural
 from humanise.motion.measures import pose
 from humanise.scene import procedural as procedural_scene
 from humanise.scene.rooms import furniture as kit
+from humanise.synth.actions import procedural
 from humanise.synth.align import AlignConfig, evaluate, prepare_scene
 from humanise.synth.prepared import prepare_motion
 from humanise.synth.targets import usable

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from humanise.body.skeleton import joint_index
-from humanise.motion.generators import procedural
 from humanise.motion.measures import pose
 from humanise.scene.rooms import furniture as kit
 from humanise.scene.surfaces import resting_on
 from humanise.scene.types import Scene
+from humanise.synth.actions import procedural
 from humanise.synth.align import AlignConfig, Candidates, collision_excess, evaluate, prepare_scene
 from humanise.synth.body_volume import CollisionRule, build_capsules
 from humanise.synth.prepared import prepare_motion

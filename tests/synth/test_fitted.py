@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from collections import defaultdict
 
 import numpy as np
 import pytest
@@ -11,14 +12,14 @@ from scipy.spatial import cKDTree
 
 from humanise.data import open_dataset
 from humanise.errors import UserError
-from humanise.motion.generators import procedural
 from humanise.motion.measures import pose
 from humanise.scene.normalise import FLOOR
 from humanise.scene.rooms import furniture as kit
 from humanise.scene.surfaces import resting_on
+from humanise.synth.actions import names, procedural
 from humanise.synth.align import AlignConfig, evaluate, prepare_scene
 from humanise.synth.config import SynthConfig
-from humanise.synth.fitted import Fit, clip_seed, plan_scene
+from humanise.synth.fitted import POOL, Fit, clip_seed, plan_scene
 from humanise.synth.pipeline import synthesize
 from humanise.synth.prepared import prepare_motion
 from tests.synth.scenes import room
@@ -63,11 +64,15 @@ def test_every_usable_target_gets_a_clip_and_no_two_targets_share_one():
     for seed, room_type in enumerate(ROOM_TYPES):
         scene = dataclasses.replace(make_room(seed, room_type), scene_id=f"r{seed}")
         plan = plan_scene(scene, seed=7, per_action=3)
-        aimed = {(c.motion_id.split("_h")[0].split("_s")[0], t) for c in plan.clips
-                 for t in c.targets}
+        aimed = {(c.origin.split(":")[1], t) for c in plan.clips for t in c.targets}
         for action, count in plan.fitted.items():
             assert len({t for a, t in aimed if a == action}) == count  # each target aimed at
-        assert all(len(c.targets) == 1 for c in plan.clips)
+        # two targets share a clip only when their bin has more targets than variants
+        per_bin: defaultdict[str, set[int]] = defaultdict(set)
+        for c in plan.clips:
+            per_bin[c.origin.rsplit(":", 2)[0]].update(c.targets)
+        assert all(len(c.targets) == 1 or len(per_bin[c.origin.rsplit(":", 2)[0]]) > POOL
+                   for c in plan.clips)
         again = plan_scene(scene, seed=7, per_action=3)
         assert again == plan  # seeded
 
@@ -87,11 +92,11 @@ def test_most_usable_targets_give_a_sample_and_every_action_is_there(embedded):
     from humanise.data.report import dataset_yield, pair_stats
 
     yields = dataset_yield(embedded.manifest, pair_stats(embedded))
-    assert yields["all"]["share"] >= 0.6, yields
+    assert yields["all"]["share_of_fitted"] >= 0.6, yields
     counts = Counter(r.action for r in embedded.metadata())
     # (with N = 1 every walk target still gets a clip: the action balance comes with larger
     # N, see benchmarks/synthesis.py)
-    assert set(counts) == {"walk", "sit", "stand_up", "lie_down"}
+    assert set(counts) == set(names())
 
 
 def test_no_joint_comes_within_2_cm_of_another_object(embedded, anny_model):

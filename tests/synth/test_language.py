@@ -12,11 +12,9 @@ import pytest
 from humanise.errors import UserError
 from humanise.scene import ROOM_TYPES, procedural
 from humanise.scene.labels import LabelMap
-from humanise.scene.rooms import LIEABLE, SITTABLE
 from humanise.scene.types import Scene, SceneObject
+from humanise.synth.actions import REGISTRY
 from humanise.synth.language import (
-    ACTION_PHRASES,
-    ACTIONS,
     Reference,
     describe,
     indefinite,
@@ -30,6 +28,7 @@ from humanise.synth.language import (
 from humanise.synth.relations import SceneRelations, footprint_distances, nameable
 from tests.synth import relations_oracle as oracle
 
+ACTION_PHRASES = {name: rules.verbs for name, rules in REGISTRY.items()}
 LABELS = LabelMap()
 
 
@@ -430,16 +429,42 @@ def parse_back(ref: Reference, sc: Scene) -> list[str]:
 
 
 def action_targets(sc: Scene) -> list[tuple[int, str]]:
-    out = []
-    for obj in sc.objects:
-        if not nameable(obj):
-            continue
-        out.append((obj.id, "walk"))
-        if obj.label in SITTABLE:
-            out += [(obj.id, "sit"), (obj.id, "stand_up")]
-        if obj.label in LIEABLE:
-            out.append((obj.id, "lie_down"))
-    return out
+    """Every (nameable object, action it suits) of the room, for every registered action."""
+    return [(obj.id, name) for obj in sc.objects if nameable(obj)
+            for name, rules in REGISTRY.items() if rules.usable(obj)]
+
+
+def test_the_app_c_actions_are_said_with_their_relations():
+    """The issue's sentences, drawn from the templates over seeds: a cabinet next to the
+    bookshelf (another cabinet across the room), a table near the sofa (another table
+    across the room), the one window, the one bed."""
+    from humanise.scene.rooms import furniture as kit
+    from tests.synth.scenes import room
+
+    rng = np.random.default_rng(0)
+    window = kit.Furniture("window", [kit.Part((0.0, 0.0, 1.4), (0.5, 0.02, 0.5),
+                                               (200, 220, 240))], has_front=False)
+    pieces = [(kit.cabinet(rng), (-1.6, 1.8), 0.0), (kit.bookshelf(rng), (-0.6, 1.9), 0.0),
+              (kit.cabinet(rng), (1.8, -1.8), np.pi), (kit.sofa(rng), (1.2, 1.6), 0.0),
+              (kit.table(rng), (1.2, 0.6), 0.0), (kit.table(rng), (-1.5, -1.5), 0.0),
+              (kit.bed(rng), (-1.2, -0.2), np.pi / 2), (window, (0.0, -2.45), 0.0)]
+    sc = room(pieces, size=5.0, density=120.0)
+    rel = SceneRelations.of(sc)
+    ids = {label: [o.id for o in sc.objects_of(label)] for label in
+           ("cabinet", "bookshelf", "table", "sofa", "window", "bed")}
+    cases = [("open", ids["cabinet"][0], "closest", (ids["bookshelf"][0],),
+              "open the cabinet next to the bookshelf"),
+             ("place", ids["table"][0], "closest", (ids["sofa"][0],),
+              "place something on the table near the sofa"),
+             ("turn_to", ids["window"][0], None, (), "turn to the window"),
+             ("jump_up", ids["bed"][0], None, (), "jump up in front of the bed")]
+    for action, target, relation, anchors, sentence in cases:
+        assert REGISTRY[action].usable(sc.object(target))
+        said = {realise(rel, target, action, relation, anchors,
+                        np.random.default_rng(seed)).text for seed in range(200)}
+        assert sentence in said, (sentence, sorted(said)[:5])
+        if relation is not None:  # the relation holds and singles the target out
+            assert (relation, anchors) in relation_candidates(rel, target)
 
 
 @pytest.fixture(scope="module")
@@ -453,7 +478,7 @@ def test_every_sentence_holds_and_singles_out_its_target(rooms):
     for sc in rooms:
         rel = SceneRelations.of(sc)
         for target_id, action in action_targets(sc):
-            seed = [sc.meta["seed"], target_id, ACTIONS.index(action)]
+            seed = [sc.meta["seed"], target_id, list(REGISTRY).index(action)]
             rng = np.random.default_rng(seed)
             ref = describe(rel, target_id, action, rng)
             total += 1

@@ -17,6 +17,7 @@ from humanise.data import open_dataset
 from humanise.data.report import report
 from humanise.errors import UserError
 from humanise.motion import Motion, load_motion, save_motion
+from humanise.synth.actions import names
 from humanise.synth.align import AlignConfig, evaluate, prepare_scene
 from humanise.synth.config import SynthConfig
 from humanise.synth.pipeline import synthesize
@@ -69,7 +70,7 @@ def test_records_have_the_documented_keys_and_scene_splits(reference):
         assert {f.name for f in dataclasses.fields(record)} >= KEYS
         assert isinstance(record.motion, Motion)
         assert record.split == splits[record.scene_id]
-        assert record.action in ("walk", "sit", "stand_up", "lie_down")
+        assert record.action in names()
         assert record.target_label in record.text
         scene = dataset.scene(record.scene_id)
         assert scene.object(record.target_object_id).label == record.target_label

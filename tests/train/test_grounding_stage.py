@@ -10,6 +10,7 @@ import pytest
 from safetensors.torch import load_file
 
 from humanise.cli.main import main
+from humanise.errors import UserError
 from humanise.train.stages import TRAINED_IN_GROUNDING
 
 TINY = ["--preset", "tiny", "--no-progress"]
@@ -62,3 +63,43 @@ def test_a_stage_it_cannot_run_gets_one_line(extra, message, tiny_run, tiny_data
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and message in err[0]
     assert not (tmp_path / "r").exists()
+
+
+def test_a_model_taught_more_actions_keeps_what_it_knew(tiny_dataset, tmp_path):
+    """An init that knew the four first actions starts a model of all of them: every
+    weight as the init had it, the action head's rows for the new actions added."""
+    import dataclasses
+
+    import torch
+
+    from humanise.model.network import HumaniseCVAE
+    from humanise.model.run_config import TrainConfig
+    from humanise.synth.actions import names
+    from humanise.train.stages import check_init, start_from_init
+
+    four = tmp_path / "four"
+    assert main(["train", "--data", str(tiny_dataset), "--out", str(four), *TINY,
+                 "--set", 'model.actions=["walk", "sit", "stand_up", "lie_down"]',
+                 "--max-steps", "3"]) == 0
+    meta = json.loads((four / "model.json").read_text())
+    config = TrainConfig.from_json(meta["config"])
+    assert config.model.actions == ("walk", "sit", "stand_up", "lie_down")
+    grown = dataclasses.replace(config, init=str(four),
+                                model=dataclasses.replace(config.model, actions=names()))
+    check_init(grown)
+    torch.manual_seed(0)
+    model = HumaniseCVAE(grown.model, meta["text_encoder"]["width"])
+    start_from_init(model, grown)
+    before = {k[6:]: v for k, v in load_file(str(four / "model.safetensors")).items()}
+    after = model.state_dict()
+    grew = [k for k in before if after[k].shape != before[k].shape]
+    assert grew and all(k.startswith("action_head.") for k in grew)
+    for key, tensor in before.items():
+        kept = after[key][:len(tensor)] if tensor.dim() else after[key]
+        assert kept.equal(tensor.to(after[key].dtype)), key
+    assert all(after[k].shape[0] == len(names()) for k in grew)
+    # an init whose actions are not this run's first ones is refused in one line
+    other = dataclasses.replace(grown, model=dataclasses.replace(
+        grown.model, actions=("sit", "walk", *names()[2:])))
+    with pytest.raises(UserError, match="are not the first of this run's"):
+        check_init(other)

@@ -45,7 +45,8 @@ def test_training_lowers_the_loss_and_writes_the_run(trained):
     for term in ("translation", "orientation", "pose", "markers", "kl", "target", "action"):
         assert term in steps[0]
     val = [r for r in rows(trained) if "val_loss" in r]
-    assert len(val) >= 5  # one per epoch (6 batches of 4 in an epoch)
+    # one per epoch (about 11 batches of 4 in an epoch of the tiny dataset)
+    assert [r["epoch"] for r in val] == list(range(1, len(val) + 1)) and len(val) >= 3
     config = TrainConfig.from_json(json.loads((trained / "config.json").read_text()))
     assert config == presets.override(presets.get("tiny"), ["optim.max_steps=40",
                                                             "optim.epochs=8"])

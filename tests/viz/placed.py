@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 
 from humanise.motion import Motion
-from humanise.motion.generators import procedural
 from humanise.scene.surfaces import support_height
 from humanise.scene.types import Scene
+from humanise.synth.actions import procedural
 from humanise.synth.align import AlignConfig, choose, evaluate, prepare_scene
 from humanise.synth.prepared import prepare_motion
 from humanise.synth.targets import usable

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from humanise.data.dataset import Record
+from humanise.synth.actions import anchor_frame
 from humanise.viz.browse import ALL, DatasetBrowser, DatasetLike
 
 # (sample_id, split, action) of the records, in dataset order.
@@ -35,7 +36,7 @@ def make_record(sample_id, split, action, scene, motion, scene_id="room0"):
         text=f"{action} to the {target.label} near the {anchor.label}",
         target_object_id=target.id, target_label=target.label,
         anchor_object_ids=(anchor.id,), relation="near", T_scene_motion=np.eye(4),
-        anchor_frame=motion.anchor_frame, source_motion_id=f"proc_{action}",
+        anchor_frame=anchor_frame(motion), source_motion_id=f"proc_{action}",
         template="<action> the <target> near the <anchor>",
         num_frames=motion.num_frames, motion=motion,
     )

@@ -26,7 +26,6 @@ from tests.viz.conftest import walking_motion
 from tests.viz.tab_client import TabClient
 from tests.viz.test_viewer import (
     as_image,
-    bluish,
     canvas,
     capture,
     find_chromium,
@@ -192,6 +191,22 @@ def test_the_view_command_adds_the_panel_with_a_checkpoint_or_the_shipped_one(
         load_generator(None)
 
 
+def body_pixels(region: np.ndarray, samples: int = 4) -> int:
+    """Pixels of the first ``samples`` bodies' colours (``viz.colors.BODY_COLORS``),
+    however lit: saturated, their chroma pointing the way a body colour's does (the k
+    bodies overlap, so the first one's blue alone may hide behind the others)."""
+    from humanise.viz.colors import BODY_COLORS
+
+    chroma = region - region.mean(-1, keepdims=True)
+    strength = np.linalg.norm(chroma, axis=-1)
+    found = np.zeros(region.shape[:2], dtype=bool)
+    for color in BODY_COLORS[:samples]:
+        c = np.asarray(color, float) - np.mean(color)
+        cosine = (chroma @ c) / (strength * np.linalg.norm(c) + 1e-9)
+        found |= (strength > 40) & (cosine > 0.97)
+    return int(found.sum())
+
+
 def test_typing_a_sentence_in_the_browser_shows_the_bodies(tmp_path, tiny_run, tiny_dataset):
     """``humanise view --scene S --checkpoint RUN`` in headless Chromium: the sentence is
     typed into the page's text box and Generate clicked with the mouse (DevTools input
@@ -208,9 +223,13 @@ def test_typing_a_sentence_in_the_browser_shows_the_bodies(tmp_path, tiny_run, t
         page.click_button("Generate")
         text = wait_for_text(page, ("4 × 60 frames in", "frame "))
         assert "⚠" not in text
-        shots["after"] = capture(page)
+        before = canvas(as_image(shots["before"]))
+        for _ in range(5):  # a loaded machine may draw the new meshes a few frames late
+            shots["after"] = capture(page)
+            after = canvas(as_image(shots["after"]))
+            if body_pixels(after) > body_pixels(before) + 200:
+                break
     for name, png in shots.items():  # kept for a look when the test fails
         (tmp_path / f"{name}.png").write_bytes(png)
-    before, after = (canvas(as_image(shots[name])) for name in ("before", "after"))
     assert np.abs(after - before).max(-1).mean() > 1.0, "the canvas did not change"
-    assert bluish(after) > bluish(before) + 200, "no body in the canvas"
+    assert body_pixels(after) > body_pixels(before) + 200, "no body in the canvas"

@@ -10,6 +10,7 @@ import pytest
 
 from humanise.errors import UserError
 from humanise.scene.specs import load_scene_spec
+from humanise.synth.actions import anchor_frame
 from humanise.viz.render import (
     MotionRenderer,
     RenderOptions,
@@ -85,7 +86,7 @@ def test_single_png_shows_the_anchor_frame(tmp_path, small_scene, walk, anny_mod
     still = iio.imread(out)
     renderer_no_label = MotionRenderer(small_scene, walk, anny_model,
                                        dataclasses.replace(SMALL, time_label=False))
-    assert np.array_equal(still, renderer_no_label.frame(walk.anchor_frame))
+    assert np.array_equal(still, renderer_no_label.frame(anchor_frame(walk)))
 
 
 def test_attention_weights_colour_the_points(small_scene, walk, anny_model, renderer):

@@ -9,6 +9,10 @@ side towards +x (the same canonical frame as anny and as SMPL-X rotated to z-up)
 
 from __future__ import annotations
 
+from typing import Any
+
+import numpy as np
+
 JOINT_NAMES: tuple[str, ...] = (
     "pelvis",
     "left_hip",
@@ -52,3 +56,25 @@ UP_AXIS = (0.0, 0.0, 1.0)
 
 def joint_index(name: str) -> int:
     return JOINT_NAMES.index(name)
+
+
+# The hand's contact point (the palm) lies this far beyond the wrist joint along the
+# forearm: the skeleton ends at the wrist, and a reaching hand touches with its palm.
+PALM = 0.08
+HANDS = ("left", "right")
+
+
+def hand_points(joints: Any) -> Any:
+    """The palms ``[..., 2, 3]`` (left, right) of joints ``[..., 22, 3]`` (a numpy array
+    or a torch tensor): ``PALM`` beyond each wrist along its forearm."""
+    out = []
+    for side in HANDS:
+        wrist = joints[..., joint_index(f"{side}_wrist"), :]
+        fore = wrist - joints[..., joint_index(f"{side}_elbow"), :]
+        length = (fore * fore).sum(-1, keepdims=True) ** 0.5
+        out.append(wrist + PALM * fore / (length + 1e-9))
+    if isinstance(joints, np.ndarray):
+        return np.stack(out, axis=-2)
+    import torch
+
+    return torch.stack(out, dim=-2)

@@ -41,6 +41,10 @@ def run_report(args: argparse.Namespace) -> int:
     shares = {a: f"{y['share']:.0%}" for a, y in result["yield"].items() if y["share"] is not None}
     if shares:
         print(f"usable (target, action) pairs with a sample: {shares}")
+    fitted = {a: f"{y['share_of_fitted']:.0%}" for a, y in result["yield"].items()
+              if y.get("share_of_fitted") is not None}
+    if fitted and fitted != shares:
+        print(f"... of those a fitted clip was made for: {fitted}")
     worst = [w for w in result["worst_samples"] if w["nontarget_penetration_rate"] > 0]
     if worst:
         print(f"worst non-target penetration: {worst[0]['sample_id']} "

@@ -22,7 +22,7 @@ from humanise.cli.options import (
     output_file,
     seed,
 )
-from humanise.motion.types import ACTIONS
+from humanise.synth.actions import REGISTRY, names
 
 MAX_LIBRARY = 100_000  # clips per action
 
@@ -49,12 +49,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     make = commands.add_parser(
         "make", help="generate procedural clips (the embedded default motion source)",
-        description="Generate a procedural clip of an action (walk, sit, stand_up, "
-                    "lie_down; 30-120 frames at 30 fps) from a kinematic model of gait and "
+        description=f"Generate a procedural clip of an action ({', '.join(names())}; "
+                    "30-120 frames at 30 fps) from a kinematic model of gait and "
                     "transitions, varied by seed. With --library N, write N clips of every "
                     "action (seeds 0..N-1) into the folder --out; files already there are "
                     "kept, so an interrupted run resumes.")
-    make.add_argument("--action", choices=ACTIONS, help="action (required without --library)")
+    make.add_argument("--action", choices=names(), help="action (required without --library)")
     make.add_argument("--seed", type=seed, default=0, help="random seed (default 0)")
     make.add_argument("--library", type=int_range(1, MAX_LIBRARY), metavar="N",
                       help="write N clips per action into the folder --out")
@@ -92,7 +92,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     babel.add_argument("--labels", type=Path, nargs="+", required=True,
                        help="BABEL train.json / val.json")
     babel.add_argument("--amass", type=Path, required=True, help="AMASS root folder")
-    babel.add_argument("--action", choices=ACTIONS, nargs="+", default=list(ACTIONS))
+    with_babel = [a for a, rules in REGISTRY.items() if rules.babel]
+    babel.add_argument("--action", choices=with_babel, nargs="+", default=with_babel,
+                       help="actions to import (default: every action BABEL names)")
     babel.add_argument("--backend", default="anny", help="body backend (default anny)")
     babel.add_argument("--out", type=output_dir, required=True, help="output folder")
     babel.set_defaults(handler=run_babel)
@@ -132,7 +134,7 @@ def run_make(args: argparse.Namespace) -> int:
 
     check_output_dir(args.out)
     model = _model(args.backend)
-    actions = [args.action] if args.action else list(ACTIONS)
+    actions = [args.action] if args.action else list(names())
     jobs = [(a, s) for a in actions for s in range(args.seed, args.seed + args.library)]
     made = 0
     for action, clip_seed in tqdm(jobs, desc="motion library", unit="clip",
@@ -150,7 +152,7 @@ def _procedural(action: str, clip_seed: int, model, style: dict[str, Any]):
     """A procedural clip; bad style values (a ``ValueError`` of the generator, or a clip
     that comes out non-finite) are the user's error."""
     from humanise.errors import UserError
-    from humanise.motion.generators import procedural
+    from humanise.synth.actions import procedural
 
     try:
         motion = procedural(action, clip_seed, model=model, **style)
@@ -180,7 +182,8 @@ def run_babel(args: argparse.Namespace) -> int:
 
     skipped: Counter[str] = Counter()
     counts: Counter[str] = Counter()
-    for motion in babel_motions(args.labels, args.amass, args.action, _model(args.backend),
+    categories = {action: REGISTRY[action].babel for action in args.action}
+    for motion in babel_motions(args.labels, args.amass, categories, _model(args.backend),
                                 skipped):
         # the sequence id comes from the label file: keep it to one safe file name
         sid = re.sub(r"[^A-Za-z0-9_-]", "_", str(motion.source["babel_sid"]))

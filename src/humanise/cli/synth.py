@@ -48,6 +48,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="surface density of procedural scenes (default 1000)")
     add_config_options(parser, AlignConfig)
     parser.add_argument("--body-backend", default="anny", help="body backend (default anny)")
+    from humanise.synth.actions import names
+
+    parser.add_argument("--actions", nargs="+", choices=names(), metavar="ACTION",
+                        help=f"synthesise these actions only ({', '.join(names())}; "
+                             "default: every one)")
     parser.set_defaults(handler=run_synth)
 
 
@@ -78,7 +83,8 @@ def run_synth(args: argparse.Namespace) -> int:
     align = config_from(args, AlignConfig)
     config = SynthConfig(scenes=args.scenes, motions=args.motions, seed=args.seed,
                          per_pair=args.per_pair, body_backend=args.body_backend,
-                         points_per_m2=args.points_per_m2, align=align)
+                         points_per_m2=args.points_per_m2, align=align,
+                         actions=None if args.actions is None else tuple(args.actions))
     # progress bars for a person at a terminal; logs and pipes get the summary alone
     summary = synthesize(config, args.out, workers=args.workers, backend=args.backend,
                          ray_address=args.ray_address, progress=sys.stderr.isatty())

@@ -166,18 +166,22 @@ def pair_stats(dataset: Dataset) -> list[dict[str, Any]]:
 
 def dataset_yield(manifest: dict[str, Any], stats: list[dict[str, Any]]) -> dict[str, Any]:
     """Per action: usable (target, action) pairs in the scenes, those a fitted clip was made
-    for, and the share of the usable ones that gave an accepted sample (``stats``: the
-    pairs' ``pair_stats``)."""
+    for, and the shares of each that gave an accepted sample (``stats``: the pairs'
+    ``pair_stats``; actions that suit nearly every object get clips for a few of their
+    usable pairs only, so ``share_of_fitted`` is their yield)."""
     usable, fitted = manifest.get("usable_pairs", {}), manifest.get("fitted_pairs", {})
     hit = {(pair["scene_id"], target, pair["action"]) for pair in stats
            for target in pair["targets_hit"]}
     got = Counter(action for _, _, action in hit)
-    out = {a: {"usable": usable.get(a, 0), "fitted": fitted.get(a, 0), "hit": got[a],
-               "share": got[a] / usable[a] if usable.get(a) else None}
+
+    def row(usable_n: int, fitted_n: int, hit_n: int) -> dict[str, Any]:
+        return {"usable": usable_n, "fitted": fitted_n, "hit": hit_n,
+                "share": hit_n / usable_n if usable_n else None,
+                "share_of_fitted": hit_n / fitted_n if fitted_n else None}
+
+    out = {a: row(usable.get(a, 0), fitted.get(a, 0), got[a])
            for a in sorted(set(usable) | set(got))}
-    total = sum(usable.values())
-    out["all"] = {"usable": total, "fitted": sum(fitted.values()), "hit": sum(got.values()),
-                  "share": sum(got.values()) / total if total else None}
+    out["all"] = row(sum(usable.values()), sum(fitted.values()), sum(got.values()))
     return out
 
 

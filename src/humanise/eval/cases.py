@@ -30,10 +30,10 @@ from pathlib import Path
 import numpy as np
 
 from humanise.errors import UserError
-from humanise.model.config import ACTIONS
 from humanise.motion.types import Motion
 from humanise.scene.surfaces import resting_on
 from humanise.scene.types import Scene, SceneObject
+from humanise.synth.actions import REGISTRY, spec
 from humanise.versioned import read_versioned
 
 CASES_FORMAT, CASES_VERSION = "humanise.eval_cases", 1
@@ -65,8 +65,9 @@ class EvalCase:
 
     @property
     def anchor_frame(self) -> int:
-        """The frame the action is judged at: the first for stand up, else the last."""
-        return 0 if self.action == "stand_up" else self.frames - 1
+        """The frame the action is judged at (its spec's anchor: the first for stand up,
+        else the last)."""
+        return spec(self.action).anchor_frame(self.frames)
 
     @property
     def target_group(self) -> list[int]:
@@ -85,7 +86,6 @@ def split_cases(root: Path, split: str, actions: tuple[str, ...], max_frames: in
     """Every sample of ``split`` whose action is in ``actions`` (``limit``: that many,
     spread evenly over the split's order, so every scene and action keeps its share)."""
     from humanise.data import open_dataset
-    from humanise.model.batches import crop
 
     dataset = open_dataset(root)
     wanted = [i for i, r in enumerate(dataset.metadata())
@@ -99,7 +99,7 @@ def split_cases(root: Path, split: str, actions: tuple[str, ...], max_frames: in
         record = dataset[i]
         scene = dataset.scene(record.scene_id)
         motion: Motion = record.motion
-        keep = crop(motion.num_frames, max_frames, record.action)
+        keep = spec(record.action).crop(motion.num_frames, max_frames)
         truth = Motion(fps=motion.fps, trans=motion.trans[keep],
                        global_orient=motion.global_orient[keep],
                        body_pose=motion.body_pose[keep], betas=motion.betas,
@@ -126,9 +126,9 @@ def file_cases(path: Path, scene: Scene) -> list[EvalCase]:
         if not isinstance(entry, dict) or not all(isinstance(entry.get(key), str)
                                                   for key in ("text", "action", "target")):
             raise UserError(f"{where}: needs text, action and target strings", path)
-        if entry["action"] not in ACTIONS:
+        if entry["action"] not in REGISTRY:
             raise UserError(f"{where}: unknown action {entry['action']!r} (one of "
-                            f"{', '.join(ACTIONS)})", path)
+                            f"{', '.join(REGISTRY)})", path)
         frames = entry.get("frames", default_frames)
         if not isinstance(frames, int) or not 2 <= frames <= 600:
             raise UserError(f"{where}: frames {frames!r} (2 to 600)", path)

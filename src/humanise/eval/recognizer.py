@@ -26,8 +26,9 @@ Network (``RecognizerNet``, 237k parameters at the defaults): per-channel standa
 (train-split mean and std, stored with the weights), three 1D temporal convolutions of 128
 channels at stride 2 (kernel 4, then 3 and 3: 60 -> 30 -> 15 -> 8 frames, GELU), mean and
 max pooling over time, a linear layer to the ``embedding`` (128, the FID / diversity
-feature: no activation) and a linear classifier over GELU(embedding) to 4 logits in the
-order of ``humanise.model.config.ACTIONS``.
+feature: no activation) and a linear classifier over GELU(embedding) to one logit per
+action it was trained on (``Recognizer.actions``, in the registry's order:
+``humanise.synth.actions``).
 
 Training (``train_recognizer``) uses the dataset's train split with a class-balanced
 cross-entropy, AdamW, a cosine learning rate and a random turn of each clip's canonical
@@ -53,7 +54,6 @@ from jaxtyping import Float
 from torch import Tensor, nn
 
 from humanise.errors import UserError
-from humanise.model.config import ACTIONS
 from humanise.model.training_steps import TrainingSteps
 from humanise.motion.types import Motion
 
@@ -264,15 +264,15 @@ class RecognizerConfig:
 
 
 class RecognizerNet(nn.Module):
-    """``[B, F, C]`` features to the ``[B, E]`` embedding and ``[B, 4]`` logits (see the
-    module doc)."""
+    """``[B, F, C]`` features to the ``[B, E]`` embedding and ``[B, A]`` logits over
+    ``actions`` actions (see the module doc)."""
 
     feature_mean: Tensor
     feature_std: Tensor
     embedding_mean: Tensor
     embedding_std: Tensor
 
-    def __init__(self, config: RecognizerConfig) -> None:
+    def __init__(self, config: RecognizerConfig, actions: int) -> None:
         super().__init__()
         width = config.channels
         self.register_buffer("feature_mean", torch.zeros(FEATURE_CHANNELS))
@@ -287,7 +287,7 @@ class RecognizerNet(nn.Module):
             nn.Conv1d(width, width, 3, stride=2, padding=1), nn.GELU())  # 8 frames
         self.embed = nn.Linear(2 * width, config.embedding)
         self.dropout = nn.Dropout(config.dropout)
-        self.classify = nn.Linear(config.embedding, len(ACTIONS))
+        self.classify = nn.Linear(config.embedding, actions)
 
     def forward(self, x: Float[Tensor, "B F C"]
                 ) -> tuple[Float[Tensor, "B E"], Float[Tensor, "B A"]]:
@@ -309,7 +309,7 @@ class Recognition:
     """Softmax over the actions, in the order of ``actions``."""
     labels: list[str]
     """The most probable action of each clip."""
-    actions: tuple[str, ...] = ACTIONS
+    actions: tuple[str, ...]
 
 
 class Recognizer:
@@ -318,7 +318,7 @@ class Recognizer:
     def __init__(self, net: nn.Module, meta: dict[str, Any]) -> None:
         self.net = net.eval()
         self.meta = meta
-        self.actions: tuple[str, ...] = tuple(meta.get("actions", ACTIONS))
+        self.actions: tuple[str, ...] = tuple(meta["actions"])
 
     @property
     def config(self) -> RecognizerConfig:
@@ -348,11 +348,13 @@ class Recognizer:
             raise UserError(f"a recogniser of feature version {features.get('version')!r}; "
                             f"this humanise computes version {FEATURE_VERSION}: train it "
                             "again", meta_path)
-        if tuple(meta.get("actions", ())) != ACTIONS:
-            raise UserError(f"a recogniser of the actions {meta.get('actions')!r}, expected "
-                            f"{list(ACTIONS)}", meta_path)
+        actions = meta.get("actions")
+        if (not isinstance(actions, list) or not actions
+                or not all(isinstance(a, str) for a in actions)):
+            raise UserError(f"the recogniser's actions {actions!r} are not a list of names",
+                            meta_path)
         try:
-            net = RecognizerNet(RecognizerConfig.from_dict(meta["config"]))
+            net = RecognizerNet(RecognizerConfig.from_dict(meta["config"]), len(actions))
             defaults = {k: v for k, v in net.state_dict().items() if k.startswith("embedding_")}
             net.load_state_dict({**defaults, **tensors}, strict=True)  # older: unscaled
         except (KeyError, TypeError, ValueError, RuntimeError) as err:
@@ -388,7 +390,8 @@ class Recognizer:
                 probabilities.append(torch.softmax(logits.double(), dim=1).numpy())
         size = self.config.embedding
         emb = np.concatenate(embeddings) if embeddings else np.zeros((0, size))
-        prob = np.concatenate(probabilities) if probabilities else np.zeros((0, len(ACTIONS)))
+        prob = (np.concatenate(probabilities) if probabilities
+                else np.zeros((0, len(self.actions))))
         labels = [self.actions[int(i)] for i in prob.argmax(1)] if len(prob) else []
         return Recognition(emb, prob, labels, self.actions)
 
@@ -407,22 +410,39 @@ class Recognizer:
     def predict(self, motions: Sequence[Motion],
                 floor_z: float | Sequence[float] | np.ndarray | None = None
                 ) -> tuple[list[str], Float[np.ndarray, "N A"]]:
-        """The most probable action of each clip and the ``[N, 4]`` probabilities."""
+        """The most probable action of each clip and the ``[N, A]`` probabilities."""
         result = self.recognize(motions, floor_z)
         return result.labels, result.probabilities
 
 
 # ------------------------------------------------------------------------------- training
-def _labels(actions: Sequence[str | None], where: str, path: Path | None) -> np.ndarray:
-    index = {a: i for i, a in enumerate(ACTIONS)}
-    unknown = sorted({str(a) for a in actions if a not in index})
+def known_actions(labels: Sequence[str | None], where: str, path: Path | None
+                  ) -> tuple[str, ...]:
+    """The registered actions among ``labels``, in registry order; a one-line error for a
+    label that is none of them."""
+    from humanise.synth.actions import names
+
+    registered, seen = names(), set(labels)
+    unknown = sorted(str(a) for a in seen if a not in registered)
     if unknown:
-        raise UserError(f"{where} has clips of unknown actions ({', '.join(unknown)}); the "
-                        f"recogniser knows {', '.join(ACTIONS)}", path)
-    return np.array([index[str(a)] for a in actions], dtype=np.int64)
+        raise UserError(f"{where} has clips of unknown actions ({', '.join(unknown)}); "
+                        f"the actions are {', '.join(registered)}", path)
+    return tuple(a for a in registered if a in seen)
 
 
-def _accuracy(net: nn.Module, x: Tensor, y: Tensor,
+def _labels(labels: Sequence[str | None], actions: tuple[str, ...], where: str,
+            path: Path | None) -> np.ndarray:
+    """Indices into ``actions``; a one-line error for a label outside them."""
+    index = {a: i for i, a in enumerate(actions)}
+    unknown = sorted({str(a) for a in labels if a not in index})
+    if unknown:
+        raise UserError(f"{where} has clips of actions the train clips lack "
+                        f"({', '.join(unknown)}); the recogniser learns "
+                        f"{', '.join(actions)}", path)
+    return np.array([index[str(a)] for a in labels], dtype=np.int64)
+
+
+def _accuracy(net: nn.Module, x: Tensor, y: Tensor, actions: tuple[str, ...],
               batch_size: int = 1024) -> dict[str, Any]:
     net.eval()
     losses, predictions = [], []
@@ -437,7 +457,7 @@ def _accuracy(net: nn.Module, x: Tensor, y: Tensor,
     predicted = torch.cat(predictions)
     correct = predicted == y
     per_action = {a: round(float(correct[y == i].float().mean()), 4)
-                  for i, a in enumerate(ACTIONS) if bool((y == i).any())}
+                  for i, a in enumerate(actions) if bool((y == i).any())}
     return {"accuracy": round(float(correct.float().mean()), 4),
             "loss": float(torch.stack(losses).sum()) / len(x),
             "per_action": per_action, "clips": len(x)}
@@ -463,11 +483,12 @@ def fit(
     val_features: Float[np.ndarray, "V F C"] | None = None,
     val_labels: np.ndarray | None = None,
     *,
+    actions: tuple[str, ...],
     config: RecognizerConfig | None = None,
     seed: int = 0,
     progress: bool = False,
 ) -> Recognizer:
-    """Train on features (``motion_features``) and action indices (into ``ACTIONS``);
+    """Train on features (``motion_features``) and action indices (into ``actions``);
     keep the epoch with the best val accuracy (ties: lower val loss; no val set: the last
     epoch). ``meta`` holds the config, seed, history and accuracies."""
     config = config or RecognizerConfig()
@@ -479,15 +500,15 @@ def fit(
     vx = torch.as_tensor(val_features if have_val else np.zeros((0, *x.shape[1:])),
                          dtype=torch.float32)
     vy = torch.as_tensor(val_labels if have_val else np.zeros(0), dtype=torch.int64)
-    counts = torch.bincount(y, minlength=len(ACTIONS)).double()
-    class_weight = torch.where(counts > 0, len(y) / (len(ACTIONS) * counts.clamp_min(1)),
+    counts = torch.bincount(y, minlength=len(actions)).double()
+    class_weight = torch.where(counts > 0, len(y) / (len(actions) * counts.clamp_min(1)),
                                torch.zeros_like(counts)).float()
     history: list[dict[str, Any]] = []
     started = time.perf_counter()
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
         generator = torch.Generator().manual_seed(seed)
-        net = _new_net(config, x)
+        net = _new_net(config, x, len(actions))
         optimizer = torch.optim.AdamW(net.parameters(), lr=config.lr,
                                       weight_decay=config.weight_decay)
         steps = TrainingSteps(optimizer, config.epochs * math.ceil(len(x) / config.batch_size),
@@ -505,7 +526,7 @@ def fit(
             row: dict[str, Any] = {"epoch": epoch, "loss": total / len(x)}
             key = (float(epoch), 0.0)
             if have_val:
-                val = _accuracy(net, vx, vy)
+                val = _accuracy(net, vx, vy, actions)
                 row.update(val_accuracy=val["accuracy"], val_loss=val["loss"])
                 key = (float(val["accuracy"]), -float(val["loss"]))
                 steps.bar.set_postfix(val_acc=val["accuracy"])
@@ -516,8 +537,8 @@ def fit(
     assert best is not None
     net.load_state_dict(best[2])
     set_embedding_scale(net, x)
-    train_stats, val_stats = _accuracy(net, x, y), _accuracy(net, vx, vy)
-    meta = {"kind": KIND, "config": dataclasses.asdict(config), "actions": list(ACTIONS),
+    train_stats, val_stats = _accuracy(net, x, y, actions), _accuracy(net, vx, vy, actions)
+    meta = {"kind": KIND, "config": dataclasses.asdict(config), "actions": list(actions),
             "features": feature_settings(), "seed": int(seed), "epochs": config.epochs,
             "best_epoch": best[1], "history": history,
             "train": {"accuracy": train_stats["accuracy"], "clips": len(x),
@@ -529,9 +550,9 @@ def fit(
     return Recognizer(net, meta)
 
 
-def _new_net(config: RecognizerConfig, features: Tensor) -> RecognizerNet:
+def _new_net(config: RecognizerConfig, features: Tensor, actions: int) -> RecognizerNet:
     """A fresh network whose input standardisation is that of ``features``."""
-    net = RecognizerNet(config)
+    net = RecognizerNet(config, actions)
     flat = features.reshape(-1, FEATURE_CHANNELS).double()
     net.feature_mean.copy_(flat.mean(0).float())
     net.feature_std.copy_(flat.std(0).clamp_min(1e-3).float())
@@ -556,15 +577,17 @@ def fit_motions(motions: Sequence[Motion], actions: Sequence[str],
                 val: tuple[Sequence[Motion], Sequence[str]] | None = None,
                 config: RecognizerConfig | None = None, seed: int = 0,
                 progress: bool = False) -> Recognizer:
-    """``fit`` on clips (labelled by action names) instead of features; ``val`` clips
-    stand on the floor z = 0."""
+    """``fit`` on clips (labelled by action names: it learns those of them) instead of
+    features; ``val`` clips stand on the floor z = 0."""
+    learned = known_actions(actions, "the train clips", None)
     train_x = motion_features(motions, floor_z)
-    train_y = _labels(actions, "the train clips", None)
+    train_y = _labels(actions, learned, "the train clips", None)
     val_x = val_y = None
     if val is not None:
         val_x = motion_features(val[0])
-        val_y = _labels(val[1], "the val clips", None)
-    return fit(train_x, train_y, val_x, val_y, config=config, seed=seed, progress=progress)
+        val_y = _labels(val[1], learned, "the val clips", None)
+    return fit(train_x, train_y, val_x, val_y, actions=learned, config=config, seed=seed,
+               progress=progress)
 
 
 def _split_features(dataset: Any, indices: list[int], progress: bool, split: str,
@@ -619,19 +642,24 @@ def train_recognizer(
     if not splits["train"]:
         raise UserError("the dataset's train split is empty: no clips to train the "
                         "recogniser on", root)
-    labels = {split: _labels([records[i].action for i in indices], f"the {split} split",
-                             root) for split, indices in splits.items()}
-    missing = [a for i, a in enumerate(ACTIONS) if not (labels["train"] == i).any()]
+    present = known_actions([r.action for r in records], "the dataset", root)
+    learned = known_actions([records[i].action for i in splits["train"]], "the train split",
+                            root)
+    missing = [a for a in present if a not in learned]
     if missing:
         raise UserError(f"the dataset's train split has no {', '.join(missing)} clips; the "
-                        f"recogniser needs every action ({', '.join(ACTIONS)})", root)
+                        f"recogniser needs every action the dataset has "
+                        f"({', '.join(present)})", root)
+    labels = {split: _labels([records[i].action for i in indices], learned,
+                             f"the {split} split", root)
+              for split, indices in splits.items()}
     features = {split: _split_features(dataset, indices, progress, split)
                 for split, indices in splits.items()}
     feature_seconds = time.perf_counter() - started
     recognizer = fit(features["train"], labels["train"], features["val"], labels["val"],
-                     config=config, seed=seed, progress=progress)
+                     actions=learned, config=config, seed=seed, progress=progress)
     test = _accuracy(recognizer.net, torch.as_tensor(features["test"]),
-                     torch.as_tensor(labels["test"]))
+                     torch.as_tensor(labels["test"]), learned)
     recognizer.meta.update(
         dataset=str(root.resolve()),
         test={"accuracy": test["accuracy"], "clips": test["clips"],
@@ -655,4 +683,4 @@ def train_recognizer(
 
 __all__ = ["FEATURE_CHANNELS", "FEATURE_FRAMES", "Recognition", "Recognizer",
            "RecognizerConfig", "RecognizerNet", "feature_settings", "fit", "fit_motions",
-           "motion_features", "train_recognizer"]
+           "known_actions", "motion_features", "train_recognizer"]

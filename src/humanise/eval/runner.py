@@ -38,7 +38,7 @@ from humanise.eval.success import SuccessTest
 from humanise.geometry.triangles import vertex_faces
 from humanise.motion.types import Motion
 from humanise.scene.floor_map import FloorMap
-from humanise.synth.actions.base import footprint_distance
+from humanise.synth.actions.footprint import footprint_distance
 
 BASELINES = ("none", "gt-action", "gt-action-target")
 PLAUSIBILITY = ("collision_distance_m", "nontarget_penetration_rate", "nontarget_depth_m",
@@ -98,11 +98,13 @@ class Bodies:
         return markers.double().cpu().numpy(), joints.double().cpu().numpy()
 
     @torch.no_grad()
-    def meshes(self, motions: list[Motion], frame: int) -> np.ndarray:
-        """``[K,V,3]`` proxy meshes of each motion at ``frame``."""
-        out = self.model.forward(self._t(np.stack([m.trans[frame] for m in motions])),
-                                 self._t(np.stack([m.global_orient[frame] for m in motions])),
-                                 self._t(np.stack([m.body_pose[frame] for m in motions])),
+    def meshes(self, motions: list[Motion], frame: int | list[int]) -> np.ndarray:
+        """``[K,V,3]`` proxy meshes of each motion at ``frame`` (one for all, or one each)."""
+        frames = [frame] * len(motions) if isinstance(frame, int) else frame
+        picked = list(zip(motions, frames, strict=True))
+        trans, orient, pose = (self._t(np.stack([getattr(m, name)[t] for m, t in picked]))
+                               for name in ("trans", "global_orient", "body_pose"))
+        out = self.model.forward(trans, orient, pose,
                                  self._t(np.stack([m.betas for m in motions])), lod="proxy")
         vertices = out.vertices.double().cpu().numpy()
         if self.around is None:
@@ -135,9 +137,11 @@ def _case_figures(case: EvalCase, motions: list[Motion], bodies: Bodies,
     from humanise.data.report import sample_quality
 
     judged = motions[:options.samples]
-    anchor = case.anchor_frame
     markers, joints = bodies.markers_and_joints(motions)
-    meshes = bodies.meshes(judged, anchor)
+    # each sample is judged at its action's anchor: the first or last frame, or (open,
+    # place) the frame its palm comes nearest the target
+    anchors = [success.judged_frame(joints[i]) for i in range(len(judged))]
+    meshes = bodies.meshes(judged, anchors)
     assert bodies.around is not None
     goal_m = goal.distances(meshes, bodies.faces)
     figures: dict[str, float] = {
@@ -145,10 +149,10 @@ def _case_figures(case: EvalCase, motions: list[Motion], bodies: Bodies,
         "goal_distance_m": float(np.mean(goal_m)),
         "goal_distance_nearest_vertex_m": float(np.mean(goal.nearest_vertex_distances(meshes))),
         "success": float(np.mean([
-            success(joints[i, anchor, 0], judged[i].global_orient[anchor], meshes[i],
-                    bodies.faces, bodies.around) for i in range(len(judged))])),
+            success(joints[i], judged[i].global_orient, anchors[i], meshes[i], bodies.faces,
+                    bodies.around) for i in range(len(judged))])),
     }
-    reach, _ = footprint_distance(case.target, joints[:len(judged), anchor, 0, :2])
+    reach, _ = footprint_distance(case.target, joints[np.arange(len(judged)), anchors, 0, :2])
     figures["pelvis_to_footprint_m"] = float(reach.mean())
     figures["pelvis_within_half_metre"] = float((reach <= 0.5).mean())
     if len(motions) >= 2:
@@ -157,7 +161,7 @@ def _case_figures(case: EvalCase, motions: list[Motion], bodies: Bodies,
     checked = judged[:options.plausibility_samples]
     posed = list(bodies.clip_meshes(checked)) if checked else []
     floor_map = FloorMap.from_scene(case.scene) if checked else None
-    for motion, vertices in zip(checked, posed, strict=True):
+    for motion, vertices, anchor in zip(checked, posed, anchors, strict=False):
         q = sample_quality(motion, case.target.id, anchor, case.floor_z, case.scene,
                            bodies.model, tree, vertices, FRAME_STEP, floor_map)
         q["target_contact"] = float(q["target_distance_m"] <= CONTACT_M)

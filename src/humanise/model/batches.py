@@ -26,19 +26,12 @@ from humanise.model.network import SceneInput
 from humanise.model.objects import ObjectTable, label_features, object_batch
 from humanise.model.representation import MotionRepresentation
 from humanise.model.text_encoder import TextFeatureCache
+from humanise.synth.actions import spec
 
 
 def scene_seed(seed: int, scene_id: str) -> int:
     """The seed of a scene's point sample: from the run's seed and the scene's id only."""
     return (seed * 1_000_003 + zlib.crc32(scene_id.encode())) % (2**32)
-
-
-def crop(frames: int, max_frames: int, action: str) -> slice:
-    """The frames a clip keeps: the first ``max_frames`` for stand up (its anchor is the
-    first frame), the last ones otherwise (their anchor is the last)."""
-    if frames <= max_frames:
-        return slice(0, frames)
-    return slice(0, max_frames) if action == "stand_up" else slice(frames - max_frames, frames)
 
 
 @dataclass
@@ -112,7 +105,7 @@ class TrainingData:
                         config.object_points, scene_seed(seed, sid), config.scene.use_color))
             model_scene = scenes[scene_index[sid]]
             motion = record.motion
-            keep = crop(motion.num_frames, config.motion.max_frames, record.action)
+            keep = spec(record.action).crop(motion.num_frames, config.motion.max_frames)
             scene = dataset.scene(sid)
             target = scene.object(record.target_object_id)
             clips.append(Clip(

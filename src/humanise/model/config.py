@@ -11,8 +11,12 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Literal
 
-ACTIONS: tuple[str, ...] = ("walk", "sit", "stand_up", "lie_down")
-"""The action vocabulary of the heads, in class-index order."""
+
+def registered_actions() -> tuple[str, ...]:
+    from humanise.synth.actions import names
+
+    return names()
+
 
 GIVEN_INPUTS: tuple[str, ...] = ("action", "target")
 """What ``ModelConfig.given`` may feed to the condition: the true action, the true target
@@ -121,8 +125,9 @@ class ModelConfig:
     object_dropout: float = 0.1
     """Share of training clips decoded from the token-grounded region instead of the
     object: the fallback for scenes without instances."""
-    actions: tuple[str, ...] = ACTIONS
-    """Actions the model knows; one action makes the model action-specific."""
+    actions: tuple[str, ...] = dataclasses.field(default_factory=registered_actions)
+    """Actions the model knows, in class-index order (default: every registered action,
+    ``humanise.synth.actions``); one action makes the model action-specific."""
     num_betas: int = 6
     """Body-shape parameters of the body backend (anny: 6)."""
     given: tuple[str, ...] = ()

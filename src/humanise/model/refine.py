@@ -14,7 +14,9 @@ correction at the anchor frame spreads smoothly over its neighbours), against:
   faces of a wall point towards the middle of the floor);
 - contact at the anchor frame, by the success test's own rules (``eval/success.py``): sit,
   stand up and lie down put the pelvis inside the target's footprint and within a band
-  above its surface; walk ends within reach of the footprint, facing it;
+  above its surface; walk, turn to and jump up end within reach of the footprint, facing
+  it; open and place bring the palm that comes nearest the target's box in the decoded
+  motion onto its surface (within ``palm_gap``), at the frame it comes nearest;
 - the feet: a foot that is down in the decoded motion (ankle within 5 cm of its lowest
   height in the clip) does not slide between judged frames, and no ankle goes below the
   floor;
@@ -34,14 +36,14 @@ import torch
 from jaxtyping import Float, Int
 from torch import Tensor
 
-from humanise.body.skeleton import joint_index
+from humanise.body.skeleton import hand_points, joint_index
 from humanise.geometry.rotations import axis_angle_to_matrix
 from humanise.scene.labels import NYU40_IDS
 from humanise.scene.normalise import FLOOR
 from humanise.scene.surfaces import resting_on, support_height
 from humanise.scene.types import Scene, SceneObject
+from humanise.synth.actions import spec
 
-SEATED = ("sit", "stand_up", "lie_down")
 SEARCH_RADIUS = 0.35  # metres: farther obstacle points cannot touch a capsule (radii < 0.2)
 NEIGHBOURS = 4  # nearest points looked at per capsule sample
 
@@ -70,8 +72,11 @@ class RefineConfig:
     0.40 m)."""
     footprint_inside: float = 0.05
     """How far inside the target's footprint the seated pelvis should be (metres)."""
-    reach: float = 0.35
-    """Walk: the pelvis within this distance of the target's footprint (success: 0.5)."""
+    reach: float = 0.7
+    """Walk, turn to, jump up: the pelvis within this share of the action's reach of the
+    target's footprint (``ActionSpec.reach``: walk's success allows 0.5 m, so 0.35 m)."""
+    palm_gap: float = 0.02
+    """Open, place: the palm within this distance of the target's box (success: 0.06)."""
 
 
 @dataclass
@@ -186,7 +191,7 @@ class Refiner:
             raise ValueError("refine: one target per sample, all of one action")
         action = targets[0].action
         rig = self.rig.prepare(betas)
-        anchor = 0 if action == "stand_up" else frames - 1
+        anchor = spec(action).anchor_frame(frames)
         judged = sorted({*range(0, frames, cfg.frame_step), anchor})
         full_spline = _spline(frames, min(cfg.knots, frames))
         knots = full_spline.shape[1]
@@ -207,6 +212,12 @@ class Refiner:
             floor = torch.as_tensor([t.floor_z for t in targets], dtype=joints0.dtype)
             low_toes = joints0[..., self._toes, 2] - floor[:, None, None] < cfg.toe_height
         boxes = _Boxes(targets)
+        reach_at = None
+        if spec(action).contact_kind == "hand":  # the frame and palm nearest the target
+            with torch.no_grad():
+                gap = boxes.box_distance(hand_points(joints0)).abs()  # [K, T, 2]
+                nearest_at = gap.reshape(k, -1).argmin(dim=1)
+            reach_at = (nearest_at // 2, nearest_at % 2)
         nearest = None
         first: dict[str, float] = {}
         terms: dict[str, Tensor] = {}
@@ -217,7 +228,7 @@ class Refiner:
             if nearest is None or step % cfg.requery_every == 0:
                 nearest = _nearest_points(targets, samples.detach())
             terms = self._terms(boxes, action, joints, r_new, samples, nearest, planted,
-                                anchor_j, d_trans, d_orient, d_pose, low_toes)
+                                anchor_j, d_trans, d_orient, d_pose, low_toes, reach_at)
             total = sum(getattr(cfg, name) * value for name, value in terms.items())
             if step == 0:
                 first = {name: float(v.detach()) for name, v in terms.items()}
@@ -235,14 +246,21 @@ class Refiner:
     def _terms(self, boxes: _Boxes, action: str, joints: Tensor, rotations: Tensor,
                samples: Tensor, nearest: tuple[Tensor, Tensor, Tensor], planted: Tensor,
                anchor: int, d_trans: Tensor, d_orient: Tensor, d_pose: Tensor,
-               low_toes: Tensor) -> dict[str, Tensor]:
+               low_toes: Tensor, reach_at: tuple[Tensor, Tensor] | None = None
+               ) -> dict[str, Tensor]:
         k = len(joints)
         points, normals, valid = nearest
         radius = self.radius.expand(samples.shape[:-1])
         signed = ((samples - points) * normals).sum(-1)
         close = valid & ((samples - points).norm(dim=-1) < radius + 0.05)
         penetration = ((radius - signed).clamp(min=0) * close).square().sum() / k
-        contact = self._contact(boxes, action, joints[:, anchor], rotations[:, anchor]) / k
+        if reach_at is None:
+            contact = self._contact(boxes, action, joints[:, anchor], rotations[:, anchor]) / k
+        else:  # a palm onto the target's surface, where it came nearest
+            frame, hand = reach_at
+            palms = hand_points(joints)[torch.arange(k), frame, hand]  # [K, 3]
+            gap = boxes.box_distance(palms[:, None, None])[:, 0, 0].abs()
+            contact = (gap - self.config.palm_gap).clamp(min=0).square().sum() / k
         ankles = joints[..., self._ankles, :]
         slide = (ankles[:, 1:, :, :2] - ankles[:, :-1, :, :2]).norm(dim=-1)
         held = planted[:, 1:] & planted[:, :-1]
@@ -265,15 +283,16 @@ class Refiner:
         cfg = self.config
         pelvis = joints[:, 0]
         outside = boxes.footprint_sdf(pelvis[:, :2])
-        if action in SEATED:
+        if spec(action).contact_kind in ("seat", "surface"):  # resting on it
             height = pelvis[:, 2] - boxes.surface
             low, high = cfg.pelvis_band
             per_sample = ((outside + cfg.footprint_inside).clamp(min=0).square()
                           + (low - height).clamp(min=0).square()
                           + (height - high).clamp(min=0).square())
             return (per_sample * boxes.has_surface).sum()
-        # walk: within reach, facing the footprint's nearest point (anny's front is -y)
-        far = (outside - cfg.reach).clamp(min=0).square()
+        # beside it (walk): within reach, facing the footprint's nearest point (anny's
+        # front is -y)
+        far = (outside - cfg.reach * spec(action).reach).clamp(min=0).square()
         forward = -rotations[:, 0, :2, 1]
         towards = boxes.nearest_on_footprint(pelvis[:, :2]) - pelvis[:, :2]
         cos = (forward * towards).sum(-1) / (forward.norm(dim=-1) * towards.norm(dim=-1)
@@ -326,15 +345,34 @@ class _Boxes:
         self.has_surface = torch.as_tensor([t.surface is not None for t in targets],
                                            dtype=torch.float32)
         self.floor_z = torch.as_tensor([t.floor_z for t in targets], dtype=torch.float32)
+        # the box's height span; its top is the surface where it has one (a table top)
+        self.bottom = torch.as_tensor([o.center[2] - o.size[2] / 2 for o in objs],
+                                      dtype=torch.float32)
+        self.top = torch.as_tensor([t.surface if t.surface is not None
+                                    else t.target.center[2] + t.target.size[2] / 2
+                                    for t in targets], dtype=torch.float32)
 
-    def local(self, xy: Tensor) -> Tensor:
-        d = xy - self.centre
-        return torch.stack([self.cos * d[:, 0] + self.sin * d[:, 1],
-                            -self.sin * d[:, 0] + self.cos * d[:, 1]], -1)
+    def local(self, xy: Float[Tensor, "K ... 2"]) -> Float[Tensor, "K ... 2"]:
+        """Points of sample ``K`` in its target's box frame."""
+        extra = [1] * (xy.dim() - 2)
+        d = xy - self.centre.view(-1, *extra, 2)
+        cos, sin = self.cos.view(-1, *extra), self.sin.view(-1, *extra)
+        return torch.stack([cos * d[..., 0] + sin * d[..., 1],
+                            -sin * d[..., 0] + cos * d[..., 1]], -1)
 
     def footprint_sdf(self, xy: Float[Tensor, "K 2"]) -> Float[Tensor, " K"]:
         """Signed distance to each footprint rectangle (negative inside)."""
         q = self.local(xy).abs() - self.half
+        return q.clamp(min=0).norm(dim=-1) + q.max(dim=-1).values.clamp(max=0)
+
+    def box_distance(self, points: Float[Tensor, "K T H 3"]) -> Float[Tensor, "K T H"]:
+        """Signed distance of points (``[K, T, H, 3]``, sample ``K``'s) to each sample's
+        target box: its footprint between its bottom and its top (negative inside)."""
+        local = self.local(points[..., :2])
+        mid = (self.bottom + self.top)[:, None, None] / 2
+        half_z = ((self.top - self.bottom)[:, None, None] / 2)
+        q = torch.cat([local.abs() - self.half[:, None, None],
+                       ((points[..., 2] - mid).abs() - half_z)[..., None]], dim=-1)
         return q.clamp(min=0).norm(dim=-1) + q.max(dim=-1).values.clamp(max=0)
 
     def nearest_on_footprint(self, xy: Float[Tensor, "K 2"]) -> Float[Tensor, "K 2"]:

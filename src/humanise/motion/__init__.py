@@ -1,5 +1,6 @@
 """Motion clips on the canonical skeleton: the Motion type, its file format, importers
-(BVH, AMASS, BABEL), resampling, retargeting, measures and the procedural library."""
+(BVH, AMASS, BABEL), resampling, retargeting, measures and the procedural library (its
+clips by action name: ``humanise.synth.actions.procedural``)."""
 
 from __future__ import annotations
 
@@ -14,20 +15,13 @@ from humanise.motion.io import (
     save_motions,
 )
 from humanise.motion.resample import resample
-from humanise.motion.types import ACTIONS, ANCHOR_FRAME, DEFAULT_FPS, Motion
+from humanise.motion.types import DEFAULT_FPS, Motion
 
 if TYPE_CHECKING:
     from humanise.body.types import BodyModel
 
-__all__ = ["ACTIONS", "ANCHOR_FRAME", "DEFAULT_FPS", "Motion", "load", "load_motion",
-           "load_motions", "procedural", "resample", "save_motion", "save_motions"]
-
-
-def procedural(action: str, seed: int, **kwargs: object) -> Motion:
-    """A procedural clip (see ``humanise.motion.generators.procedural``)."""
-    from humanise.motion.generators import procedural as make
-
-    return make(action, seed, **kwargs)  # type: ignore[arg-type]
+__all__ = ["DEFAULT_FPS", "Motion", "load", "load_motion", "load_motions", "resample",
+           "save_motion", "save_motions"]
 
 
 def load(path: str | Path, model: BodyModel | None = None, *, action: str | None = None,

@@ -5,7 +5,9 @@ relative to the AMASS root, its first folder being the archive's name), ``dur``,
 sequence label ``seq_ann`` and the frame labels ``frame_ann`` (``start_t``, ``end_t`` in
 seconds, ``act_cat`` action categories; ``null`` when the sequence has one action). A
 segment is kept for an action when one of its ``act_cat`` matches (falling back to the
-sequence label when there are no frame labels) and it lasts 1-4 s, as in HUMANISE.
+sequence label when there are no frame labels) and it lasts 1-4 s, as in HUMANISE. Which
+categories mean which of our actions is each action's spec's (``ActionSpec.babel``): the
+readers here take that map.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import dataclasses
 import json
 import math
 from collections import Counter
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -23,13 +25,6 @@ from humanise.errors import UserError
 from humanise.motion.amass import import_amass
 from humanise.motion.types import Motion
 
-# our action ids -> BABEL action categories
-BABEL_CATEGORIES: dict[str, tuple[str, ...]] = {
-    "walk": ("walk",),
-    "sit": ("sit",),
-    "stand_up": ("stand up",),
-    "lie_down": ("lie", "lie down"),
-}
 MIN_SECONDS, MAX_SECONDS = 1.0, 4.0
 
 
@@ -105,20 +100,21 @@ def _is_time(value: Any) -> bool:
     return type(value) in (int, float) and math.isfinite(value) and value >= 0
 
 
-def find_segments(labels: dict[str, Any], actions: Iterable[str]) -> list[Segment]:
-    """Segments of ``actions`` (our ids) lasting 1-4 s, in file order."""
+def find_segments(labels: dict[str, Any], categories: Mapping[str, Sequence[str]]
+                  ) -> list[Segment]:
+    """Segments of the actions of ``categories`` (our action -> the BABEL categories that
+    mean it) lasting 1-4 s, in file order."""
     segments = []
-    for action in actions:
-        if action not in BABEL_CATEGORIES:
-            raise UserError(f"no BABEL categories for action {action!r}; choose one of "
-                            f"{', '.join(BABEL_CATEGORIES)}")
+    for action, names in categories.items():
+        if not names:
+            raise UserError(f"no BABEL categories for action {action!r}")
     for sid, seq in labels.items():
         frame_labels = _labels(seq.get("frame_ann"))
         whole = [dict(label, start_t=0.0, end_t=float(seq.get("dur", 0.0)))
                  for label in _labels(seq.get("seq_ann"))]
         for label in frame_labels or whole:
-            for action in actions:
-                if not _matches(label, BABEL_CATEGORIES[action]):
+            for action, names in categories.items():
+                if not _matches(label, tuple(names)):
                     continue
                 start, end = float(label["start_t"]), float(label["end_t"])
                 if MIN_SECONDS <= end - start <= MAX_SECONDS:
@@ -143,17 +139,17 @@ def resolve_feature_path(amass_root: Path, feat_p: str) -> Path | None:
 
 
 def babel_motions(label_files: Iterable[str | Path], amass_root: str | Path,
-                  actions: Iterable[str], model: BodyModel,
+                  categories: Mapping[str, Sequence[str]], model: BodyModel,
                   skipped: Counter[str] | None = None) -> Iterator[Motion]:
-    """Motions of the BABEL segments of ``actions``; segments whose AMASS file is missing
-    are counted in ``skipped`` (by reason) instead of stopping the run."""
+    """Motions of the BABEL segments of the actions of ``categories`` (``find_segments``);
+    segments whose AMASS file is missing are counted in ``skipped`` (by reason) instead of
+    stopping the run."""
     amass_root = Path(amass_root)
     if not amass_root.is_dir():
         raise UserError("AMASS root is not a folder", amass_root)
-    actions = tuple(actions)
     skipped = Counter() if skipped is None else skipped
     for label_file in label_files:
-        segments = find_segments(read_babel(label_file), actions)
+        segments = find_segments(read_babel(label_file), categories)
         cache: dict[str, Motion] = {}
         for seg in segments:
             path = resolve_feature_path(amass_root, seg.feat_p)

@@ -23,15 +23,11 @@ from humanise.errors import UserError
 if TYPE_CHECKING:
     from humanise.body.types import BodyModel
 
-ACTIONS: tuple[str, ...] = ("walk", "sit", "stand_up", "lie_down")
 DEFAULT_FPS = 30.0
 # Frame rates a clip file may have (mocap runs at up to a few hundred fps); a rate outside
 # is damage, and resampling it to 30 fps would make absurd frame counts.
 MIN_FPS, MAX_FPS = 1.0, 1000.0
 MAX_POSE_VALUE = 1e5  # translations (metres), rotations (radians), shapes: beyond is damage
-
-# The frame whose placement defines an aligned clip (HUMANISE: the pose that interacts).
-ANCHOR_FRAME: dict[str, int] = {"walk": -1, "sit": -1, "lie_down": -1, "stand_up": 0}
 
 
 @dataclasses.dataclass
@@ -68,11 +64,6 @@ class Motion:
     def duration(self) -> float:
         """Seconds from the first to the last frame."""
         return (self.num_frames - 1) / self.fps
-
-    @property
-    def anchor_frame(self) -> int:
-        """Index of the frame that interacts with the target (last frame when unknown)."""
-        return ANCHOR_FRAME.get(self.action or "", -1) % self.num_frames
 
     def slice(self, start: int, stop: int) -> Motion:
         return dataclasses.replace(

@@ -7,6 +7,7 @@ import dataclasses
 import json
 from typing import Any
 
+from humanise.errors import UserError
 from humanise.synth.placement import AlignConfig
 
 
@@ -18,7 +19,17 @@ class SynthConfig:
     per_pair: int = 1
     body_backend: str = "anny"
     points_per_m2: float = 1000.0  # procedural scenes
+    actions: tuple[str, ...] | None = None  # the actions synthesised (None: every one)
     align: AlignConfig = dataclasses.field(default_factory=AlignConfig)
+
+    def __post_init__(self) -> None:
+        if self.actions is not None:
+            from humanise.synth.actions import spec
+
+            if not self.actions:
+                raise UserError("no actions to synthesise")
+            for action in self.actions:
+                spec(action)  # a one-line error for an unknown one
 
     def as_dict(self) -> dict[str, Any]:
         """The JSON form the manifest keeps."""
@@ -29,6 +40,8 @@ class SynthConfig:
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> SynthConfig:
         values = dict(values)
+        if values.get("actions") is not None:
+            values["actions"] = tuple(values["actions"])
         align: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v
                                  for k, v in values.pop("align").items()}
         return cls(body_backend=values.pop("backend"), align=AlignConfig(**align), **values)

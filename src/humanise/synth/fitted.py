@@ -9,9 +9,11 @@ are shared between rooms: a clip is
 ``<action>_<bin>_<variant>`` (``sit_h046_03``: seat 0.46 m, style variant 3 of ``POOL``),
 its style (speed, lean, arm swing, body shape, ...) drawn from (seed, action, bin, variant).
 
-Per scene and action, ``N`` clips (``2 N`` for lie down, whose targets only some rooms
-have: ``ACTION_WEIGHT``) are spread over the usable targets in a random order, and every
-usable target gets at least one. Two targets of a
+Per scene and action, ``N`` clips (``weight N`` for an action whose targets only some
+rooms have: lie down's ``ActionSpec.weight`` is 2) are spread over the
+usable targets in a random order, and every usable target gets at least one (except for
+jump up and turn to, which suit nearly every object: ``ActionSpec.every_target``). Two
+targets of a
 room that share a bin get different variants, so each (scene, clip) pair aims at its own
 targets.
 """
@@ -28,9 +30,6 @@ from humanise.scene.types import Scene, SceneObject
 from humanise.synth.actions import REGISTRY, spec
 
 POOL = 16  # style variants per bin
-# lie-down targets (beds, sofas) are in two of the five procedural room types: rooms that
-# have them get this many times N lie-down clips, so no action falls far behind the others
-ACTION_WEIGHT = {"lie_down": 2}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -38,7 +37,7 @@ class Fit:
     action: str
     bin: str  # "h046" (a height in cm) or "s5" (steps): the action spec's ``fit``
 
-    def style(self) -> dict[str, float | int]:
+    def style(self) -> dict[str, float | int | str]:
         """The style values the bin fixes (the rest is drawn from the clip's seed)."""
         return spec(self.action).style(self.bin)
 
@@ -142,12 +141,14 @@ def plan_scene(scene: Scene, seed: int, per_action: int,
     clips: dict[str, tuple[str, list[int]]] = {}
     counts: dict[str, dict[str, int]] = {"usable": {}, "fitted": {}}
     runs: dict[int, float] = {}
-    open_floor = OpenFloor.of(scene) if "walk" in actions else None
+    open_floor = (OpenFloor.of(scene) if any(spec(a).uses_free_run for a in actions)
+                  else None)
     for action in actions:
+        rules = spec(action)
         fits = []
-        targets = [obj for obj in scene.objects if spec(action).usable(obj)]
+        targets = [obj for obj in scene.objects if rules.usable(obj)]
         for obj in targets:
-            if open_floor is not None and action == "walk" and obj.id not in runs:
+            if open_floor is not None and rules.uses_free_run and obj.id not in runs:
                 runs[obj.id] = open_floor.free_approach(scene, obj)
             f = fit(scene, obj, action, runs.get(obj.id, 0.0))
             if f is not None:
@@ -157,8 +158,12 @@ def plan_scene(scene: Scene, seed: int, per_action: int,
             continue
         order = rng.permutation(len(fits))
         taken: defaultdict[str, set[int]] = defaultdict(set)
-        for j in range(max(per_action * ACTION_WEIGHT.get(action, 1), len(fits))):
-            obj, f = fits[int(order[j % len(fits)])]
+        count = per_action * rules.weight
+        chosen = [fits[int(order[j % len(fits)])]
+                  for j in range(max(count, len(fits)) if rules.every_target else count)]
+        # the pairs a fitted clip was made for: all of them, or the few drawn
+        counts["fitted"][action] = len({obj.id for obj, _ in chosen})
+        for obj, f in chosen:
             free = [k for k in range(POOL) if k not in taken[f.bin]]
             variant = int(free[rng.integers(len(free))]) if free else int(rng.integers(POOL))
             taken[f.bin].add(variant)

@@ -30,9 +30,6 @@ from humanise.synth.relations import (
     relation_candidates,
 )
 
-ACTIONS = tuple(REGISTRY)
-# the first phrase of each action is its canonical one (``swap_verb`` without an rng)
-ACTION_PHRASES: dict[str, tuple[str, ...]] = {name: s.verbs for name, s in REGISTRY.items()}
 SHORT_FORM_PROBABILITY = 0.5  # a target whose label is unique: the short form this often
 FAMILY_ORDER = ("horizontal", "vertical", "between", "allocentric", "support")
 
@@ -152,8 +149,8 @@ class Reference:
 
 
 def _check_action(action: str) -> None:
-    if action not in ACTION_PHRASES:
-        raise UserError(f"unknown action {action!r}; choose one of {', '.join(ACTIONS)}")
+    if action not in REGISTRY:
+        raise UserError(f"unknown action {action!r}; choose one of {', '.join(REGISTRY)}")
 
 
 def _fill(template: Template, phrase: str, target_label: str, anchor_nps: list[str],
@@ -227,7 +224,7 @@ def realise(scene: Scene | SceneRelations, target_id: int, action: str, relation
     rel = scene if isinstance(scene, SceneRelations) else SceneRelations.of(scene)
     target = rel.get(target_id)
     anchors = [rel.get(i) for i in anchor_ids]
-    phrases = ACTION_PHRASES[action]
+    phrases = REGISTRY[action].verbs
     if relation is None:
         eligible = list(TEMPLATES["short"])
     else:
@@ -415,7 +412,7 @@ def swap_verb(utterance: str, action: str, rng: np.random.Generator | None = Non
     text = " ".join(utterance.lower().split()).rstrip(" .!?;")
     if not text:
         raise ValueError("empty utterance")
-    phrases = ACTION_PHRASES[action]
+    phrases = REGISTRY[action].verbs
     phrase = phrases[0] if rng is None else phrases[int(rng.integers(len(phrases)))]
     prefix = ""
     viewpoint = _VIEWPOINT.match(text)
@@ -437,7 +434,7 @@ def sr3d_reference(record: Sr3DRecord, action: str,
 
 
 __all__ = [
-    "ACTIONS", "ACTION_PHRASES", "SHORT_FORM_PROBABILITY", "SR3D_RELATIONS", "TEMPLATES",
+    "SHORT_FORM_PROBABILITY", "SR3D_RELATIONS", "TEMPLATES",
     "Reference", "SceneRelations", "Sr3DRecord", "Template", "describe", "indefinite",
     "is_plural", "read_sr3d", "realise", "relation_candidates", "sr3d_reference", "swap_verb",
 ]

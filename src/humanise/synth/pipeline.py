@@ -124,7 +124,7 @@ def _synthesize(config: SynthConfig, config_dict: dict, out: Path, run: Any, pro
     inputs = prepare_inputs(scene_items(config.scenes), motion_items(config.motions), out,
                             config.body_backend, config.points_per_m2, config.align.rule, run,
                             None if per_action is None else (config.seed, per_action),
-                            progress)
+                            progress, config.actions)
     scenes, motions, bad = inputs.scenes, inputs.motions, inputs.bad
     if not scenes or not motions:
         raise UserError(f"nothing to synthesise: {len(scenes)} usable scenes, {len(motions)} "

@@ -141,6 +141,7 @@ class PreparedMotion:
     ref_xy: np.ndarray  # [2] the anchor frame's pelvis
     ref_angle: float  # the anchor frame's heading (radians from +x)
     anchor_vertices: np.ndarray  # [V, 3] the proxy mesh at the anchor frame, float32
+    anchor_hands: np.ndarray  # [2, 3] the palms (left, right) at the anchor frame
     patch: np.ndarray  # [P] its vertex ids resting on the target
     planted: np.ndarray  # [M, 3] planted foot points (one per SUPPORT_PROBE of ground)
     capsule_axes: np.ndarray  # [T, S, 3] samples along the bones' axes, float32

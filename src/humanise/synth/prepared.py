@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from humanise.body.skeleton import hand_points
 from humanise.errors import UserError
 from humanise.io_utils import atomic_path
 from humanise.motion.types import Motion
@@ -30,7 +31,7 @@ if TYPE_CHECKING:
     from humanise.synth.body_volume import Capsules
 
 FORMAT = "humanise.prepared_motion"
-VERSION = 2
+VERSION = 3
 SUPPORT_PROBE = 0.02  # metres: the support check probes the floor under planted feet this often
 MAX_PROBES = 4000
 
@@ -52,15 +53,14 @@ def prepare_motion(motion: Motion, model: BodyModel, action: str | None = None,
     posed = pose(motion, model, "proxy")
     vertices = posed.vertices.astype(np.float32)
     rules = spec(action)
-    anchor = (motion.anchor_frame if action == motion.action
-              else rules.anchor_frame(motion.num_frames))
+    anchor = rules.anchor_of(motion, posed.joints)
     reg = regions(model, "proxy")
     pelvis = posed.joints[:, 0]
     heading = _heading(motion.global_orient[anchor].astype(np.float64), pelvis[anchor],
                        posed.joints[anchor, 12])
     kind = rules.contact_kind
     at_anchor = vertices[anchor]
-    if kind == "none":
+    if kind not in ("seat", "surface"):  # a hand's contact is its palm (anchor_hands)
         patch = np.zeros(0, dtype=np.int64)
     else:  # the buttocks sit on a seat; buttocks and back lie on a surface
         resting = reg.seat if kind == "seat" else reg.seat | reg.back
@@ -83,6 +83,7 @@ def prepare_motion(motion: Motion, model: BodyModel, action: str | None = None,
     return PreparedMotion(
         motion=motion, action=action, anchor=int(anchor), ref_xy=pelvis[anchor, :2].copy(),
         ref_angle=heading, anchor_vertices=at_anchor.copy(), patch=patch,
+        anchor_hands=hand_points(posed.joints[anchor]).astype(np.float64),
         planted=points[first], capsule_axes=axes, capsule_radius=capsules.radius,
         capsule_core=core, capsule_exempt=exempt,
         rest_pelvis=np.asarray(rest_pelvis(model, motion.betas)), rule=rule,
@@ -108,8 +109,8 @@ def _capsules(model: BodyModel) -> Capsules:
     return _CAPSULES[id(model)][1]
 
 
-_ARRAYS = ("ref_xy", "anchor_vertices", "patch", "planted", "capsule_axes", "capsule_radius",
-           "capsule_core", "capsule_exempt", "rest_pelvis")
+_ARRAYS = ("ref_xy", "anchor_vertices", "anchor_hands", "patch", "planted", "capsule_axes",
+           "capsule_radius", "capsule_core", "capsule_exempt", "rest_pelvis")
 
 
 def save_prepared(prepared: PreparedMotion, path: str | Path) -> None:

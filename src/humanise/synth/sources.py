@@ -125,19 +125,24 @@ def prepare_scene_file(item: Item, out: Path, points_per_m2: float) -> Scene:
     return scene
 
 
-def prepare_motion_file(item: Item, out: Path, model: BodyModel, rule: CollisionRule) -> Path:
+def prepare_motion_file(item: Item, out: Path, model: BodyModel, rule: CollisionRule
+                        ) -> str | None:
+    """Write one clip's motion and prepared files (once) and give its action."""
     from humanise.motion import load, load_motion, save_motion
-    from humanise.motion.generators import procedural
     from humanise.motion.types import check_body
+    from humanise.synth.actions import procedural
     from humanise.synth.fitted import Fit
     from humanise.synth.prepared import prepare_motion, save_prepared
 
     path = motion_path(out, item.id)
     if path.exists():
         if not prepared_path(out, item.id).exists():  # killed in between
-            save_prepared(prepare_motion(load_motion(path), model, rule=rule),
-                          prepared_path(out, item.id))
-        return path
+            motion = load_motion(path)
+            save_prepared(prepare_motion(motion, model, rule=rule), prepared_path(out, item.id))
+            return motion.action
+        if item.origin.startswith("fitted:"):  # its action is in its name: no need to read
+            return item.origin.split(":")[1]
+        return load_motion(path).action
     if item.origin.startswith("fitted:"):
         _, action, bin_, _, seed = item.origin.split(":")
         motion = procedural(action, int(seed), model=model, **Fit(action, bin_).style())
@@ -154,7 +159,7 @@ def prepare_motion_file(item: Item, out: Path, model: BodyModel, rule: Collision
     motion.source = {**motion.source, "motion_id": item.id}
     save_prepared(prepare_motion(motion, model, rule=rule), prepared_path(out, item.id))
     save_motion(motion, path)
-    return path
+    return motion.action
 
 
 def _bad(kind: str, item: Item, err: Exception) -> dict:
@@ -170,17 +175,17 @@ def _bad(kind: str, item: Item, err: Exception) -> dict:
 
 
 def scene_input(item: Item, out: Path, points_per_m2: float,
-                fitted: tuple[int, int] | None) -> dict:
+                fitted: tuple[int, int] | None, actions: tuple[str, ...] | None = None) -> dict:
     """Write one scene file (a worker task): ``{"id", "bad"}`` with the bad-input entry
-    when it cannot be, else ``{"id", "plan"}`` with its fitted clips when ``fitted`` is
-    ``(seed, N)`` (``humanise.synth.fitted.plan_scene``)."""
+    when it cannot be, else ``{"id", "plan"}`` with its fitted clips of ``actions`` (None:
+    every one) when ``fitted`` is ``(seed, N)`` (``humanise.synth.fitted.plan_scene``)."""
     try:
         scene = prepare_scene_file(item, out, points_per_m2)
         if fitted is None:
             return {"id": item.id, "plan": None}
         from humanise.synth.fitted import plan_scene
 
-        plan = plan_scene(scene, *fitted)
+        plan = plan_scene(scene, *fitted, actions=actions)
     except Exception as err:  # noqa: BLE001 (see _bad)
         return {"id": item.id, "bad": _bad("scene", item, err)}
     return {"id": item.id, "plan": {"clips": [dataclasses.asdict(c) for c in plan.clips],
@@ -198,7 +203,8 @@ class Inputs:
 
 
 def motion_input(item: Item, out: Path, backend: str, rule: CollisionRule) -> dict:
-    """Make one clip's files (a worker task): ``{"id"}``, with ``"bad"`` when it cannot be.
+    """Make one clip's files (a worker task): ``{"id", "action"}``, or ``{"id", "bad"}``
+    when it cannot be.
     The body model is loaded once per process (``body.load`` keeps it) and poses on one
     torch thread, so the floats are the same whichever worker, or how many, made the clip."""
     import torch
@@ -207,23 +213,26 @@ def motion_input(item: Item, out: Path, backend: str, rule: CollisionRule) -> di
 
     torch.set_num_threads(1)  # every time: a caller's process may have changed it since
     try:
-        prepare_motion_file(item, out, body.load(backend), rule)
+        action = prepare_motion_file(item, out, body.load(backend), rule)
     except Exception as err:  # noqa: BLE001 (see _bad)
         return {"id": item.id, "bad": _bad("motion", item, err)}
-    return {"id": item.id}
+    return {"id": item.id, "action": action}
 
 
 def prepare_inputs(scenes: list[Item], motions: list[Item], out: Path, backend: str,
                    points_per_m2: float, rule: CollisionRule, run: Any = None,
-                   fitted: tuple[int, int] | None = None, progress: bool = True) -> Inputs:
+                   fitted: tuple[int, int] | None = None, progress: bool = True,
+                   actions: tuple[str, ...] | None = None) -> Inputs:
     """Write the dataset's scene and motion files and say which pairs to align, all as
     tasks of ``run`` (an executor): a folder's clips and the scenes first, then the clips
-    the scene plans name, as the plans arrive."""
+    the scene plans name, as the plans arrive. ``actions``: align clips of these only
+    (None: every action)."""
     from humanise.synth.executors import Serial
 
     run = run or Serial()
     clip_tasks = [run.submit(motion_input, item, out, backend, rule) for item in motions]
-    scene_tasks = [run.submit(scene_input, item, out, points_per_m2, fitted) for item in scenes]
+    scene_tasks = [run.submit(scene_input, item, out, points_per_m2, fitted, actions)
+                   for item in scenes]
     results: dict[str, dict] = {}
     planned: set[str] = set()
     bar = tqdm(total=len(scenes), desc="scenes", unit="scene", leave=False,
@@ -246,6 +255,8 @@ def prepare_inputs(scenes: list[Item], motions: list[Item], out: Path, backend: 
         made[entry["id"]] = "bad" not in entry
         if "bad" in entry:
             bad.append(entry["bad"])
+        elif actions is not None and entry["action"] not in actions:
+            made[entry["id"]] = False  # a folder's clip of another action: not aligned
     good_motions = [i.id for i in motions if made[i.id]]
     bad.sort(key=lambda b: b["id"])  # finish order is no order
     good_scenes = [i.id for i in scenes if "bad" not in results[i.id]]

@@ -57,8 +57,9 @@ def check_stage(config: TrainConfig, world_size: int) -> None:
 
 def check_init(config: TrainConfig) -> None:
     """One ``UserError`` line when ``config.init`` is no model of this run's shape: its
-    model config must be the run's but for ``relations`` (and where the scene encoder was
-    pre-trained, since the init's weights replace it)."""
+    model config must be the run's but for ``relations``, where the scene encoder was
+    pre-trained (the init's weights replace it) and actions added after its own (a model
+    taught more actions: ``start_from_init`` grows its action head)."""
     if not config.init:
         return
     path = Path(config.init) / "model.json"
@@ -70,8 +71,14 @@ def check_init(config: TrainConfig) -> None:
     except (OSError, KeyError, ValueError, TypeError) as err:
         raise UserError(f"init: cannot read its model config ({err})", path) from None
     mine = config.model
+    if tuple(mine.actions[:len(init_model.actions)]) != tuple(init_model.actions):
+        raise UserError(f"init: its actions {list(init_model.actions)} are not the first of "
+                        f"this run's {list(mine.actions)}", path)
+    if "action" in mine.given and len(mine.actions) != len(init_model.actions):
+        raise UserError("init: a model given the true action cannot learn new actions",
+                        path)
     init_model = dataclasses.replace(
-        init_model, relations=mine.relations,
+        init_model, relations=mine.relations, actions=mine.actions,
         scene=dataclasses.replace(init_model.scene, pretrained=mine.scene.pretrained))
     differ = _differing(as_dict(init_model), as_dict(mine))
     if differ:
@@ -81,18 +88,35 @@ def check_init(config: TrainConfig) -> None:
 
 def start_from_init(model: HumaniseCVAE, config: TrainConfig) -> None:
     """Load ``config.init``'s model weights into ``model`` (``check_init`` passed): only
-    the relation scorer's may be missing."""
+    the relation scorer's may be missing, and the action head's output for actions the
+    init did not know starts as this model's initialisation."""
     from humanise.data import checkpoint
 
     run = Path(config.init)
     tensors, _ = checkpoint.load(run / "model", kind="model")
     state = {k[6:]: v for k, v in tensors.items() if k.startswith("model.")}
+    state = grown_action_head(state, model.state_dict())
     missing, unexpected = model.load_state_dict(state, strict=False)
     foreign = [k for k in missing if not k.startswith(TRAINED_IN_GROUNDING)]
     if foreign or unexpected:
         raise UserError(f"init: its weights do not fit this model ({len(foreign)} missing, "
                         f"{len(unexpected)} unexpected)", run / "model.safetensors")
     log.info("started from %s (%d tensors; %d new)", run, len(state), len(missing))
+
+
+def grown_action_head(state: dict[str, torch.Tensor], fresh: dict[str, torch.Tensor]
+                      ) -> dict[str, torch.Tensor]:
+    """``state`` with the action head's last layer grown to ``fresh``'s rows: the init's
+    rows first (its actions), the new actions' rows as freshly initialised."""
+    out = dict(state)
+    for key, value in state.items():
+        mine = fresh.get(key)
+        if (key.startswith("action_head.") and mine is not None and mine.shape != value.shape
+                and mine.shape[1:] == value.shape[1:] and mine.shape[0] > value.shape[0]):
+            grown = mine.clone()
+            grown[:value.shape[0]] = value
+            out[key] = grown
+    return out
 
 
 def _differing(a: dict[str, Any], b: dict[str, Any], prefix: str = "") -> list[str]:

@@ -33,6 +33,7 @@ from humanise.errors import UserError
 from humanise.io_utils import atomic_path
 from humanise.motion.types import Motion
 from humanise.scene.types import Scene
+from humanise.synth import actions
 from humanise.viz import colors as palette
 from humanise.viz import cutaway
 from humanise.viz.camera import Camera, side_view, top_view
@@ -151,15 +152,19 @@ def _across(along: np.ndarray) -> np.ndarray:
 def preferred_direction(motion: Motion,
                         joints: Float[np.ndarray, "T J 3"]) -> tuple[np.ndarray, bool]:
     """The side view's preferred horizontal viewing direction, and whether its opposite is
-    as good: at the body's front in the anchor pose for sit and stand up, across the body
-    lying down, across the main direction of travel otherwise (at the body's front when it
-    hardly moves)."""
-    anchor = joints[motion.anchor_frame]
-    if motion.action == "lie_down":
+    as good, as the action's spec asks (``ActionSpec.camera``): at the body's front in the
+    anchor pose (sit, stand up), across the body lying in it (lie down), or across the
+    main direction of travel (walk, and clips of no known action; at the body's front when
+    it hardly moves)."""
+    anchor_frame = actions.anchor_frame(motion)
+    known = actions.REGISTRY.get(motion.action or "")
+    camera = known.camera if known is not None else "across_travel"
+    anchor = joints[anchor_frame]
+    if camera == "across_body":
         return _across(anchor[_NECK, :2] - anchor[0, :2]), True
     pelvis = joints[:, 0, :2]
-    if motion.action in ("sit", "stand_up") or np.ptp(pelvis, axis=0).max() < 0.3:
-        return -_facing(motion, motion.anchor_frame)[:2], False
+    if camera == "front" or np.ptp(pelvis, axis=0).max() < 0.3:
+        return -_facing(motion, anchor_frame)[:2], False
     _, _, vt = np.linalg.svd(pelvis - pelvis.mean(0), full_matrices=False)
     return _across(vt[0]), True
 
@@ -366,7 +371,7 @@ def render_to_file(scene: Scene, motion: Motion, model: BodyModel, out: str | Pa
         write_png(renderer.strip(strip), out)
     else:
         renderer.options = dataclasses.replace(options, time_label=False)
-        t = motion.anchor_frame if frame is None else frame % motion.num_frames
+        t = actions.anchor_frame(motion) if frame is None else frame % motion.num_frames
         write_png(renderer.frame(t), out)
     log.debug("wrote %s", out)
     return out

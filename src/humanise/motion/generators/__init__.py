@@ -1,9 +1,10 @@
 """The procedural motion library: the embedded default source of clips.
 
-``procedural(action, seed, **style)`` builds a clip of ``walk``, ``sit``, ``stand_up`` or
-``lie_down`` (30-120 frames at 30 fps) from a kinematic model of the gait and of the
-transitions, varied by seed; any style value can be fixed by name (the names a clip used
-are in ``motion.source["style"]``). New actions plug in through ``GENERATORS``.
+A planner (``plan_walk``, ``plan_sit``, ...) is a kinematic model of one action's gait and
+transitions; ``build(planner, action, seed, **style)`` makes a clip with it (30-120 frames
+at 30 fps), varied by seed; any style value can be fixed by name (the names a clip used
+are in ``motion.source["style"]``). Which planner makes which action is the action's spec's
+business: ``humanise.synth.actions.procedural(action, seed)`` is the entry point.
 """
 
 from __future__ import annotations
@@ -25,16 +26,12 @@ from humanise.motion.ik import Rig
 from humanise.motion.types import DEFAULT_FPS, Motion
 
 Planner = Callable[[Rig, StyleSampler, float], tuple[PosePlan, dict[str, Any]]]
-GENERATORS: dict[str, Planner] = {"walk": plan_walk, "sit": plan_sit, "stand_up": plan_stand_up,
-                                  "lie_down": plan_lie_down}
 
 
-def procedural(action: str, seed: int, *, model: BodyModel | None = None,
-               fps: float = DEFAULT_FPS, **style: Any) -> Motion:
-    """A procedural clip of ``action``; the same (action, seed, style) gives the same clip."""
-    if action not in GENERATORS:
-        raise ValueError(f"unknown procedural action {action!r}; choose one of "
-                         f"{', '.join(GENERATORS)}")
+def build(planner: Planner, action: str, seed: int, *, model: BodyModel | None = None,
+          fps: float = DEFAULT_FPS, **style: Any) -> Motion:
+    """A clip of ``action`` made by ``planner``; the same (action, seed, style) gives the
+    same clip."""
     if model is None:
         from humanise import body
 
@@ -43,7 +40,7 @@ def procedural(action: str, seed: int, *, model: BodyModel | None = None,
     sampler = StyleSampler(rng, style)
     betas = sample_betas(model, sampler)
     rig = Rig.from_model(model, betas)
-    plan, info = GENERATORS[action](rig, sampler, fps)
+    plan, info = planner(rig, sampler, fps)
     sampler.check_used()
     contacts = info.pop("contacts", [])
     source = {"generator": "procedural", "action": action, "seed": int(seed),
@@ -58,4 +55,4 @@ def procedural(action: str, seed: int, *, model: BodyModel | None = None,
     return motion
 
 
-__all__ = ["GENERATORS", "procedural"]
+__all__ = ["Planner", "build", "plan_lie_down", "plan_sit", "plan_stand_up", "plan_walk"]

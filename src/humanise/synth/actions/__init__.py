@@ -1,27 +1,49 @@
-"""The actions synthesis knows, one ``ActionSpec`` each (``base``), by name.
+"""The action registry: every action the toolkit knows, one ``ActionSpec`` each
+(``base``), by name, in a fixed order (a model's action head and the recogniser count in it).
 
-To add an action: write a module with a spec (usable targets, anchor frame, placements,
-contact test, fitting, verbs) and ``register`` it here; its procedural generator goes into
-``humanise.motion.generators.GENERATORS``.
+It lives in ``synth``, the lowest layer that needs an action's rules: below it the motion
+layer makes clips with the planner a spec hands it (``humanise.motion.generators.build``)
+and reads BABEL with the categories a spec names, and nothing in geometry, body, scene,
+motion or data asks what an action is. Everything above (model, train, eval, viz, demo,
+cli) reads the specs here and never tests an action's name.
+
+To add an action: write a module with a spec (its targets, anchor frame, placements and
+contact test, fitting, generator, success test, verbs) and ``register`` it.
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 from humanise.errors import UserError
 from humanise.synth.actions.base import ActionSpec
+from humanise.synth.actions.jump_up import JUMP_UP
 from humanise.synth.actions.lie_down import LIE_DOWN
+from humanise.synth.actions.open import OPEN
+from humanise.synth.actions.place import PLACE
 from humanise.synth.actions.seated import SIT, STAND_UP
+from humanise.synth.actions.turn_to import TURN_TO
 from humanise.synth.actions.walk import WALK
+
+if TYPE_CHECKING:
+    from humanise.motion.types import Motion
 
 REGISTRY: dict[str, ActionSpec] = {}
 
 
-def register(spec: ActionSpec) -> None:
-    REGISTRY[spec.name] = spec
+def register(action: ActionSpec) -> None:
+    """Add ``action`` after the others (a new name) or replace the spec of its name."""
+    REGISTRY[action.name] = action
 
 
-for _spec in (WALK, SIT, STAND_UP, LIE_DOWN):
+# the first four are the seed paper's; the next four its App. C's (new ones go after)
+for _spec in (WALK, SIT, STAND_UP, LIE_DOWN, JUMP_UP, TURN_TO, OPEN, PLACE):
     register(_spec)
+
+
+def names() -> tuple[str, ...]:
+    """The registered actions, in registry order."""
+    return tuple(REGISTRY)
 
 
 def spec(name: str | None) -> ActionSpec:
@@ -31,4 +53,28 @@ def spec(name: str | None) -> ActionSpec:
     return REGISTRY[name]
 
 
-__all__ = ["REGISTRY", "ActionSpec", "register", "spec"]
+def anchor_frame(motion: Motion) -> int:
+    """The frame of a clip that interacts with its target: the one its generator recorded
+    (``source["anchor_frame"]``), else its action's first or last frame (the last for a
+    clip of no known action)."""
+    recorded = motion.source.get("anchor_frame")
+    if isinstance(recorded, int) and 0 <= recorded < motion.num_frames:
+        return recorded
+    if motion.action in REGISTRY:
+        return REGISTRY[motion.action].anchor_frame(motion.num_frames)
+    return motion.num_frames - 1
+
+
+def procedural(action: str, seed: int, **kwargs: Any) -> Motion:
+    """A procedural clip of ``action`` (``humanise.motion.generators.build``: ``model``,
+    ``fps`` and style values by name); the same (action, seed, style) gives the same clip."""
+    from humanise.motion.generators import build
+
+    planner = spec(action).planner()
+    if planner is None:
+        raise UserError(f"action {action!r} has no procedural generator; its clips come "
+                        "from files")
+    return build(planner, action, seed, **kwargs)
+
+
+__all__ = ["REGISTRY", "ActionSpec", "anchor_frame", "names", "procedural", "register", "spec"]

@@ -1,6 +1,9 @@
 """Lie down on a bed or a sofa: at the last frame the buttocks and back rest on its top
 surface and ``inside_share`` of the body lies over its footprint, along its long axis.
-The whole body may touch it. Fitted clips: the surface's height, 0.30-0.80 m."""
+The whole body may touch it. Fitted clips: the surface's height, 0.30-0.80 m. Success:
+the pelvis rests on the surface, no other object in the body
+(``success.SuccessScene.resting``). Beds and sofas are in two of the five procedural
+room types, so rooms that have them get twice the clips (``weight``)."""
 
 from __future__ import annotations
 
@@ -21,6 +24,8 @@ from humanise.synth.actions.base import (
 from humanise.synth.sweep import place
 
 if TYPE_CHECKING:
+    from humanise.motion.generators import Planner
+    from humanise.synth.actions.success import Judged, SuccessScene
     from humanise.synth.placement import AlignConfig, Candidates, PreparedMotion, PreparedScene
 
 BEDS = frozenset({"bed", "sofa", "couch"})
@@ -29,6 +34,11 @@ SURFACE_RANGE = (0.30, 0.80)
 
 
 class LieDown(ActionSpec):
+    def planner(self) -> Planner:
+        from humanise.motion.generators import plan_lie_down
+
+        return plan_lie_down
+
     def usable(self, obj: SceneObject) -> bool:
         return labelled(obj, BEDS, _BED_CLASSES)
 
@@ -55,11 +65,16 @@ class LieDown(ActionSpec):
     def fit(self, scene: Scene, target: SceneObject, free_run: float) -> str | None:
         return height_bin(scene, target, *SURFACE_RANGE)
 
-    def style(self, bin_: str) -> dict[str, float | int]:
+    def style(self, bin_: str) -> dict[str, float | int | str]:
         return {"surface_height_m": int(bin_[1:]) / 100.0}
+
+    def succeeds(self, scene: SuccessScene, sample: Judged) -> bool:
+        return scene.resting(sample)
 
 
 LIE_DOWN = LieDown("lie_down", ("lie down on", "lie on", "stretch out on"), "surface",
                    touching=None,
                    phrasings=("lay down on", "lie flat on", "recline on", "have a lie down on",
-                              "go to bed on"))
+                              "go to bed on"),
+                   babel=("lie", "lie down"), weight=2, camera="across_body",
+                   demo_targets=("bed", "sofa"))

@@ -1,6 +1,8 @@
 """Sit down on and stand up from a seat: the buttocks on the target's seat (its dominant
 upward surface) at the anchor frame (the last for sit, the first for stand up), facing
-within ``facing_deg`` of its front. Fitted clips: the seat's height, 0.34-0.70 m."""
+within ``facing_deg`` of its front. Fitted clips: the seat's height, 0.34-0.70 m.
+Success: the pelvis rests on the seat at the anchor frame, no other object in the body
+(``success.SuccessScene.resting``)."""
 
 from __future__ import annotations
 
@@ -20,6 +22,8 @@ from humanise.synth.actions.base import (
 )
 
 if TYPE_CHECKING:
+    from humanise.motion.generators import Planner
+    from humanise.synth.actions.success import Judged, SuccessScene
     from humanise.synth.placement import AlignConfig, Candidates, PreparedMotion, PreparedScene
 
 SEATS = frozenset({"chair", "armchair", "sofa", "couch", "bed", "toilet", "stool", "bench",
@@ -32,6 +36,11 @@ SEATED_BONES = frozenset({"spine1", "spine2", "spine3", "left_hip", "right_hip",
 
 
 class Seated(ActionSpec):
+    def planner(self) -> Planner:
+        from humanise.motion.generators import plan_sit, plan_stand_up
+
+        return plan_stand_up if self.anchor_first else plan_sit
+
     def usable(self, obj: SceneObject) -> bool:
         return labelled(obj, SEATS, _SEAT_CLASSES)
 
@@ -58,15 +67,22 @@ class Seated(ActionSpec):
     def fit(self, scene: Scene, target: SceneObject, free_run: float) -> str | None:
         return height_bin(scene, target, *SEAT_RANGE)
 
-    def style(self, bin_: str) -> dict[str, float | int]:
+    def style(self, bin_: str) -> dict[str, float | int | str]:
         return {"seat_height_m": int(bin_[1:]) / 100.0}
+
+    def succeeds(self, scene: SuccessScene, sample: Judged) -> bool:
+        return scene.resting(sample)
 
 
 SIT = Seated("sit", ("sit on", "sit down on", "take a seat on", "have a seat on"), "seat",
              touching=SEATED_BONES,
              phrasings=("sit down in", "be seated on", "perch on", "sit yourself down on",
-                        "rest on"))
+                        "rest on"),
+             babel=("sit",), camera="front",
+             demo_targets=("sofa", "armchair", "chair", "stool", "bed"))
 STAND_UP = Seated("stand_up", ("stand up from", "get up from", "rise from"), "seat",
                   anchor_first=True, touching=SEATED_BONES,
                   phrasings=("get off", "stand up off", "rise up from", "get out of",
-                             "leave"))
+                             "leave"),
+                  babel=("stand up",), camera="front",
+                  demo_targets=("stool", "armchair", "chair", "sofa", "bed"))
