@@ -12,7 +12,7 @@ import torch
 from humanise.geometry.rotations import axis_angle_to_matrix
 from humanise.model.config import LossConfig
 from humanise.model.losses import cvae_loss, kl_divergence, masked_l1
-from humanise.model.motion_vae import time_codes
+from humanise.model.motion_vae import MotionDecoder, time_codes
 from humanise.model.network import HumaniseCVAE, SceneInput
 from humanise.model.representation import MotionRepresentation
 from humanise.train import presets
@@ -92,10 +92,28 @@ def test_the_decoder_generates_any_length(frames):
 
 
 def test_time_codes_mark_the_last_frame_the_same_for_any_length():
-    short, long = time_codes(30, 16), time_codes(120, 16)
+    short, long = time_codes(30, 16)[0], time_codes(120, 16)[0]
     torch.testing.assert_close(short[-1, 8:], long[-1, 8:])  # the phase half
     torch.testing.assert_close(short[:, :8], long[:30, :8])  # the frame-index half
     assert not torch.allclose(short[-1, :8], long[-1, :8])
+
+
+def test_a_padded_clip_gets_the_codes_of_its_own_length():
+    # a 30-frame clip padded to 120 in a batch: the codes a 30-frame generation gets
+    padded = time_codes(120, 16, lengths=torch.tensor([30, 120]))
+    torch.testing.assert_close(padded[0, :30], time_codes(30, 16)[0])
+    torch.testing.assert_close(padded[1], time_codes(120, 16)[0])
+    torch.testing.assert_close(padded[0, 30:, 8:], padded[0, 29:30, 8:].expand(90, -1))
+
+
+def test_padding_does_not_change_the_decoded_clip():
+    # with length codes the real frames of a padded row are what the row alone decodes
+    decoder = MotionDecoder(5, 16, 2, 1, 32, 0.0).eval()
+    memory = torch.randn(2, 3, 16, generator=torch.Generator().manual_seed(0))
+    together = decoder(memory, 50, clip_lengths=torch.tensor([20, 50]))
+    alone = decoder(memory[:1], 20, clip_lengths=torch.tensor([20]))
+    torch.testing.assert_close(together[:1, :20], alone, atol=1e-5, rtol=1e-5)
+    torch.testing.assert_close(decoder(memory[:1], 20), alone, atol=1e-5, rtol=1e-5)
 
 
 @pytest.mark.parametrize("kind", ["paper", "rot6d"])

@@ -75,6 +75,11 @@ class MotionConfig:
     pose (63); ``rot6d`` = pelvis (3) + 6D for all 22 joints."""
     max_frames: int = 120
     """Longest clip the model trains on and generates (30 fps); longer clips are cut."""
+    length_codes: bool = False
+    """The decoder's time codes take each training clip's own length (its phase reaches 1
+    at its last frame, as a generated clip's does) and padding is masked out of its
+    self-attention (``humanise.model.motion_vae``); False, the padded batch length (what
+    models trained before 2026-12-25 did; the ``cpu`` presets set it)."""
 
 
 @dataclasses.dataclass(frozen=True)

@@ -370,8 +370,14 @@ class HumaniseCVAE(nn.Module):
 
     def decode(self, z: Float[Tensor, "B Z"], condition: Condition, scene: SceneInput,
                region: Float[Tensor, "B 3"] | None, frames: int,
-               object_index: Int[Tensor, " B"] | None = None) -> Float[Tensor, "B T D"]:
-        motion = self.decoder(self.memory(z, condition, scene, region, object_index), frames)
+               object_index: Int[Tensor, " B"] | None = None,
+               clip_lengths: Int[Tensor, " B"] | None = None) -> Float[Tensor, "B T D"]:
+        """``frames`` per row; ``clip_lengths``: each padded row's own length, which a
+        model with ``motion.length_codes`` decodes to (others decode the padded length)."""
+        if not self.config.motion.length_codes:
+            clip_lengths = None
+        memory = self.memory(z, condition, scene, region, object_index)
+        motion = self.decoder(memory, frames, clip_lengths)
         return self.relative_to(motion, region, sign=1.0)
 
     def _training_target(self, condition: Condition, scene: SceneInput,
@@ -407,7 +413,8 @@ class HumaniseCVAE(nn.Module):
         mu, log_var = self.motion_encoder(self.relative_to(motion, region), mask,
                                           condition.vector)
         z = mu + torch.randn_like(mu) * (0.5 * log_var).exp() if sample_posterior else mu
-        out = self.decode(z, condition, scene, region, motion.shape[1], decoded)
+        out = self.decode(z, condition, scene, region, motion.shape[1], decoded,
+                          mask.sum(1))
         return Output(out, mu, log_var, condition, region, truth)
 
     @torch.no_grad()

@@ -45,6 +45,7 @@ def cpu() -> TrainConfig:
             scene=SceneEncoderConfig(num_points=4096, blocks=(1, 2, 2, 2),
                                      planes=(32, 64, 128, 256), strides=(1, 4, 4, 4),
                                      neighbours=(8, 16, 16, 16)),
+            motion=MotionConfig(length_codes=True),
         ),
         optim=OptimConfig(lr=5e-4, batch_size=32, epochs=3, schedule="cosine", patience=0),
         data=DataConfig(yaw_bins=4),  # the token cache: 4 encodings per scene
@@ -59,7 +60,7 @@ def tiny() -> TrainConfig:
             decoder_layers=1, decoder_ff=64, dropout=0.0, local_points=32,
             scene=SceneEncoderConfig(num_points=256, blocks=(1, 1, 1), planes=(16, 24, 32),
                                      strides=(1, 4, 4), neighbours=(8, 8, 8)),
-            motion=MotionConfig(max_frames=64),
+            motion=MotionConfig(max_frames=64, length_codes=True),
         ),
         optim=OptimConfig(lr=1e-3, batch_size=4, epochs=2, patience=0),
         data=DataConfig(log_every=1, checkpoint_every=5),
