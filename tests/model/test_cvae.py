@@ -13,7 +13,7 @@ from humanise.geometry.rotations import axis_angle_to_matrix
 from humanise.model.config import LossConfig
 from humanise.model.losses import cvae_loss, kl_divergence, masked_l1
 from humanise.model.motion_vae import MotionDecoder, time_codes
-from humanise.model.network import HumaniseCVAE, SceneInput
+from humanise.model.network import HumaniseCVAE, SceneInput, Start
 from humanise.model.representation import MotionRepresentation
 from humanise.train import presets
 
@@ -49,7 +49,8 @@ ROT6D_MOTION = dataclasses.replace(presets.get("tiny").model.motion, representat
 
 
 @pytest.mark.parametrize("fields", [{}, {"grounded": True}, {"fusion": "concat"},
-                                    {"motion": ROT6D_MOTION}])
+                                    {"motion": ROT6D_MOTION},
+                                    {"grounded": True, "start_state": True}])
 def test_shapes_through_the_network(fields):
     config = tiny(**fields)
     model = HumaniseCVAE(config, TEXT_WIDTH)
@@ -89,6 +90,40 @@ def test_the_decoder_generates_any_length(frames):
                            inputs["betas"], frames)
     assert sampled.motion.shape == (3, frames, model.representation.dim)
     assert torch.isfinite(sampled.motion).all() and sampled.region is None
+
+
+def test_rows_without_a_start_decode_as_if_none_were_given():
+    config = tiny(grounded=True, start_state=True)
+    model = HumaniseCVAE(config, TEXT_WIDTH).eval()
+    with torch.no_grad():
+        model.no_start.normal_(generator=torch.Generator().manual_seed(1))
+    inputs = random_inputs(config)
+    condition = model.condition(inputs["scene"], inputs["words"], inputs["word_mask"],
+                                inputs["betas"])
+    first = inputs["motion"][:, 0]
+
+    def sample(start):
+        return model.sample_condition(condition, inputs["scene"], 12,
+                                      torch.Generator().manual_seed(0), start=start).motion
+
+    without = sample(None)
+    torch.testing.assert_close(sample(Start(first, torch.zeros(3, dtype=torch.bool))),
+                               without)
+    some = sample(Start(first, torch.tensor([True, False, True])))
+    torch.testing.assert_close(some[1], without[1])
+    assert not torch.allclose(some[0], without[0], atol=1e-4)
+
+
+@pytest.mark.parametrize("dropout", [0.0, 0.5, 1.0])
+def test_training_gives_the_first_frame_to_all_but_the_dropout_share(dropout):
+    model = HumaniseCVAE(tiny(start_state=True, start_dropout=dropout), TEXT_WIDTH)
+    motion = torch.randn(2000, 4, model.representation.dim)
+    torch.manual_seed(0)
+    start = model.train()._training_start(motion)
+    torch.testing.assert_close(start.frame, motion[:, 0])
+    assert abs(start.given.float().mean().item() - (1 - dropout)) < 0.04
+    assert not model.eval()._training_start(motion).given.any()  # validation: none
+    assert HumaniseCVAE(tiny(), TEXT_WIDTH)._training_start(motion) is None
 
 
 def test_time_codes_mark_the_last_frame_the_same_for_any_length():

@@ -103,3 +103,33 @@ def test_a_model_taught_more_actions_keeps_what_it_knew(tiny_dataset, tmp_path):
         grown.model, actions=("sit", "walk", *names()[2:])))
     with pytest.raises(UserError, match="are not the first of this run's"):
         check_init(other)
+
+
+def test_an_init_without_the_start_slot_or_length_codes_starts_a_model_with_them(tiny_run):
+    """The start-state slot starts fresh and the time codes change meaning; every weight
+    the init has is kept."""
+    import dataclasses
+
+    import torch
+
+    from humanise.model.network import HumaniseCVAE
+    from humanise.model.run_config import TrainConfig
+    from humanise.train.stages import check_init, start_from_init
+
+    meta = json.loads((tiny_run / "model.json").read_text())
+    config = TrainConfig.from_json(meta["config"])
+    assert not config.model.start_state
+    motion = dataclasses.replace(config.model.motion,
+                                 length_codes=not config.model.motion.length_codes)
+    grown = dataclasses.replace(config, init=str(tiny_run), model=dataclasses.replace(
+        config.model, start_state=True, motion=motion))
+    check_init(grown)
+    model = HumaniseCVAE(grown.model, meta["text_encoder"]["width"])
+    start_from_init(model, grown)
+    before = {k[6:]: v for k, v in load_file(str(tiny_run / "model.safetensors")).items()}
+    after = model.state_dict()
+    assert {k for k in after if k not in before} == {
+        k for k in after if k.startswith(("start_proj.", "no_start"))} != set()
+    for key, tensor in before.items():
+        assert after[key].equal(tensor.to(after[key].dtype)), key
+    assert torch.count_nonzero(after["no_start"]) == 0  # fresh

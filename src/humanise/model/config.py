@@ -130,6 +130,12 @@ class ModelConfig:
     object_dropout: float = 0.1
     """Share of training clips decoded from the token-grounded region instead of the
     object: the fallback for scenes without instances."""
+    start_state: bool = False
+    """The decoder may also take the motion's first frame (pelvis, orientation, pose) as a
+    condition, to continue from a pose (issue #21); training gives it for all but
+    ``start_dropout`` of the clips, so the model generates without it as well."""
+    start_dropout: float = 0.5
+    """Share of training clips decoded without their first frame (``start_state``)."""
     actions: tuple[str, ...] = dataclasses.field(default_factory=registered_actions)
     """Actions the model knows, in class-index order (default: every registered action,
     ``humanise.synth.actions``); one action makes the model action-specific."""

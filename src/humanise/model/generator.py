@@ -24,10 +24,12 @@ import torch
 from jaxtyping import Float
 
 from humanise.errors import UserError
+from humanise.model.continuation import StartState, blend_into_start
 from humanise.model.inputs import ModelScene
 from humanise.model.mentions import nothing_named
-from humanise.model.network import Condition, HumaniseCVAE, SceneInput
+from humanise.model.network import Condition, HumaniseCVAE, SceneInput, Start
 from humanise.model.objects import ObjectTable, object_batch
+from humanise.model.steps import Step
 from humanise.model.text_encoder import TextEncoder
 from humanise.motion.types import Motion
 from humanise.scene.types import Scene
@@ -59,6 +61,9 @@ class Generation:
     """Object id -> the grounder's probability that the sentence names it."""
     sample_objects: list[int] = field(default_factory=list)
     """The object each sample was decoded for (samples split between near-tied objects)."""
+    steps: list[Step] = field(default_factory=list)
+    """A multi-step instruction's steps (``humanise.model.steps``; the fields above are
+    its last step's); empty for one step."""
 
     def save(self, path: str | Path) -> Path:
         from humanise.motion.io import save_motions
@@ -75,6 +80,8 @@ class Generation:
                  "generation_json": np.array(json.dumps(self.meta, sort_keys=True))}
         if self.attention is not None:
             extra["attention"] = self.attention.astype(np.float32)
+        if self.steps:
+            extra["steps_json"] = np.array(json.dumps([s.as_json() for s in self.steps]))
         return save_motions(self.motions, path, extra)
 
 
@@ -239,7 +246,7 @@ class Generator:
                  betas: np.ndarray | None = None,
                  target_centre: np.ndarray | None = None,
                  action: str | None = None, anyway: bool = False,
-                 refine: bool = True) -> Generation:
+                 refine: bool = True, start: StartState | None = None) -> Generation:
         """k motions of ``frames`` frames for ``text`` in ``scene``. ``target_centre``
         (scene frame) replaces the grounded variant's predicted region (the true-target
         baseline of paper Table A3) and is the given target of a model that takes one;
@@ -248,13 +255,20 @@ class Generator:
         that names no object of the scene is refused (``UserError``, one line listing the
         scene's objects) unless ``anyway``. ``refine`` (default) corrects each sample's
         contact with its object and its penetration of everything else after decoding
-        (``humanise.model.refine``); ``refine=False`` returns the decoder's motions."""
+        (``humanise.model.refine``); ``refine=False`` returns the decoder's motions.
+        ``start`` (one body, or one per sample; a model trained with ``start_state``):
+        the motions begin at it, exactly (``humanise.model.continuation``), with its body
+        shape unless ``betas`` is given."""
         use_action, use_target = self._check_request(scene, text, k, frames, target_centre,
                                                      action, anyway)
         model, cfg = self.model, self.config.model
         prepared, scene_in = self.prepare(scene)
         words, word_mask = self.text.encode([text])
+        if start is not None:
+            start = self._check_start(start, k)
+            betas = start.betas if betas is None else betas
         shape = self._betas(betas)
+        start_in = None if start is None else self._start_input(start, shape, prepared)
         given_target = (torch.as_tensor(prepared.to_model(np.asarray(target_centre, float)),
                                         dtype=torch.float32, device=self.device)[None]
                         if use_target else None)
@@ -270,7 +284,7 @@ class Generator:
             rows = torch.as_tensor(grounding.pop("rows"), device=self.device)
         gen = torch.Generator(device=self.device).manual_seed(seed)
         sampled = model.sample_condition(condition.repeat(k), scene_in.repeat(k), frames,
-                                         gen, region, rows)
+                                         gen, region, rows, start_in)
         pelvis, rotations = model.representation.decode(sampled.motion)
         trans_t = (pelvis - self.body.rest_joints(shape)[0, 0]
                    + torch.as_tensor(prepared.T_scene_model[:3, 3], dtype=pelvis.dtype,
@@ -287,13 +301,18 @@ class Generator:
                 scene, acting, grounding.get("sample_objects"),
                 None if guess is None else guess[0].cpu().numpy(), prepared, trans_t,
                 rotations, shape)
+        if start is not None:
+            trans_t, rotations = blend_into_start(
+                trans_t, rotations,
+                torch.as_tensor(start.trans, dtype=trans_t.dtype, device=self.device),
+                start.rotations(self.device))
         rotvec = model.representation.axis_angle(rotations).cpu().numpy()
         trans = trans_t.cpu().numpy()
         centre = self._target_centre(scene, given_target, sampled.region, condition, grounding)
         meta = {"seed": seed, "k": k, "frames": frames, "checkpoint_step":
                 self.meta.get("state", {}).get("best_step"), "grounded": cfg.grounded,
                 "given_target": use_target, "given_action": action if use_action else None,
-                "refined": refined or False}
+                "refined": refined or False, "started_from": start is not None}
         motions = [Motion(fps=30.0, trans=trans[i], global_orient=rotvec[i, :, 0],
                           body_pose=rotvec[i, :, 1:], betas=shape[0].cpu().numpy(),
                           body_backend=self.body_backend, action=acting,
@@ -345,6 +364,27 @@ class Generator:
         if complaint is not None and not anyway:
             raise UserError(complaint)
         return use_action, use_target
+
+    def _check_start(self, start: StartState, k: int) -> StartState:
+        if not self.config.model.start_state:
+            raise UserError("this model was not trained to continue from a pose (its "
+                            "model.start_state is off): generate without a start, or use "
+                            "a model trained with it (the objects preset)")
+        if start.body_backend != self.body_backend:
+            raise UserError(f"the start is a {start.body_backend} body; this model "
+                            f"generates {self.body_backend} bodies")
+        return start.for_samples(k)
+
+    def _start_input(self, start: StartState, shape: torch.Tensor, prepared: ModelScene
+                     ) -> Start:
+        """The start as the decoder's first-frame condition: model frame, its
+        representation."""
+        offset = self.body.rest_joints(shape)[0, 0] - torch.as_tensor(
+            prepared.T_scene_model[:3, 3], dtype=torch.float32, device=self.device)
+        pelvis = torch.as_tensor(start.trans, dtype=torch.float32, device=self.device) + offset
+        frame = self.model.representation.encode(pelvis[:, None],
+                                                 start.rotations(self.device)[:, None])[:, 0]
+        return Start(frame, torch.ones(len(frame), dtype=torch.bool, device=self.device))
 
     def _betas(self, betas: np.ndarray | None) -> torch.Tensor:
         """The body shape as a ``[1, num_betas]`` tensor (the body model's default)."""

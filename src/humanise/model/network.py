@@ -19,6 +19,11 @@ height, and the scene points around its box, and the region's centre is the obje
 (x, y of its box, z of its surface). Scenes without instances fall back to the tokens
 (``object_dropout`` of the training clips are decoded that way so the decoder knows it).
 
+With ``start_state`` the decoder's memory has one more slot: the motion's first frame
+(relative to the region like the motion), or a learned "no start" slot; training gives the
+true first frame to all but ``start_dropout`` of the clips, validation to none (what
+generation without a start does).
+
 ``ModelConfig.given`` (paper Table A3's baselines) feeds the condition FC the true action
 (one-hot) and/or the true target centre (through a small MLP) as well.
 """
@@ -109,6 +114,16 @@ class Output:
 
 
 @dataclass
+class Start:
+    """First frames to decode from (``ModelConfig.start_state``), model frame."""
+
+    frame: Float[Tensor, "B D"]
+    """Each row's first frame in the model's representation."""
+    given: Bool[Tensor, " B"]
+    """Which rows have one (the others decode as without a start)."""
+
+
+@dataclass
 class Sampled:
     """What ``HumaniseCVAE.sample`` returns."""
 
@@ -156,6 +171,9 @@ class HumaniseCVAE(nn.Module):
             self.object_proj = nn.Linear(width, width)
             self.box_proj = mlp(BOX_FEATURES + 2, width, width)
             self.no_object = nn.Parameter(torch.zeros(2, width))
+        if config.start_state:
+            self.start_proj = mlp(motion_dim, width, width)
+            self.no_start = nn.Parameter(torch.zeros(width))
         self.decoder = MotionDecoder(motion_dim, width, config.heads, config.decoder_layers,
                                      config.decoder_ff, config.dropout)
 
@@ -306,7 +324,8 @@ class HumaniseCVAE(nn.Module):
     # ------------------------------------------------------------------ decoding
     def memory(self, z: Float[Tensor, "B Z"], condition: Condition, scene: SceneInput,
                region: Float[Tensor, "B 3"] | None,
-               object_index: Int[Tensor, " B"] | None = None) -> Float[Tensor, "B M W"]:
+               object_index: Int[Tensor, " B"] | None = None,
+               start: Start | None = None) -> Float[Tensor, "B M W"]:
         parts = [self.latent_proj(z), self.condition_proj(condition.vector)]
         if self.config.grounded:
             assert region is not None
@@ -314,7 +333,19 @@ class HumaniseCVAE(nn.Module):
                       self._local_geometry(scene, region, object_index)]
         if self.grounds_objects:
             parts += list(self._object_parts(condition, scene, object_index, len(z)))
+        if self.config.start_state:
+            parts.append(self._start_slot(start, region, len(z)))
         return torch.stack(parts, dim=1)
+
+    def _start_slot(self, start: Start | None, region: Float[Tensor, "B 3"] | None,
+                    batch: int) -> Float[Tensor, "B W"]:
+        """The first frame's slot (relative to the region, as the motion is decoded), or
+        the learned no-start slot for rows without one."""
+        none = self.no_start[None].expand(batch, -1)
+        if start is None:
+            return none
+        frame = self.relative_to(start.frame[:, None], region)[:, 0]
+        return torch.where(start.given[:, None], self.start_proj(frame), none)
 
     def _object_parts(self, condition: Condition, scene: SceneInput,
                       index: Int[Tensor, " B"] | None, batch: int) -> tuple[Tensor, Tensor]:
@@ -371,12 +402,14 @@ class HumaniseCVAE(nn.Module):
     def decode(self, z: Float[Tensor, "B Z"], condition: Condition, scene: SceneInput,
                region: Float[Tensor, "B 3"] | None, frames: int,
                object_index: Int[Tensor, " B"] | None = None,
-               clip_lengths: Int[Tensor, " B"] | None = None) -> Float[Tensor, "B T D"]:
+               clip_lengths: Int[Tensor, " B"] | None = None,
+               start: Start | None = None) -> Float[Tensor, "B T D"]:
         """``frames`` per row; ``clip_lengths``: each padded row's own length, which a
-        model with ``motion.length_codes`` decodes to (others decode the padded length)."""
+        model with ``motion.length_codes`` decodes to (others decode the padded length);
+        ``start``: first frames to continue from (a model with ``start_state``)."""
         if not self.config.motion.length_codes:
             clip_lengths = None
-        memory = self.memory(z, condition, scene, region, object_index)
+        memory = self.memory(z, condition, scene, region, object_index, start)
         motion = self.decoder(memory, frames, clip_lengths)
         return self.relative_to(motion, region, sign=1.0)
 
@@ -414,8 +447,19 @@ class HumaniseCVAE(nn.Module):
                                           condition.vector)
         z = mu + torch.randn_like(mu) * (0.5 * log_var).exp() if sample_posterior else mu
         out = self.decode(z, condition, scene, region, motion.shape[1], decoded,
-                          mask.sum(1))
+                          mask.sum(1), self._training_start(motion))
         return Output(out, mu, log_var, condition, region, truth)
+
+    def _training_start(self, motion: Float[Tensor, "B T D"]) -> Start | None:
+        """The true first frames, given to all but ``start_dropout`` of the rows in
+        training and to none in validation."""
+        if not self.config.start_state:
+            return None
+        if self.training:
+            given = torch.rand(len(motion), device=motion.device) >= self.config.start_dropout
+        else:
+            given = torch.zeros(len(motion), dtype=torch.bool, device=motion.device)
+        return Start(motion[:, 0], given)
 
     @torch.no_grad()
     def sample(self, scene: SceneInput, words: Tensor, word_mask: Tensor, betas: Tensor,
@@ -435,11 +479,12 @@ class HumaniseCVAE(nn.Module):
     def sample_condition(self, condition: Condition, scene: SceneInput, frames: int,
                          generator: torch.Generator | None = None,
                          region: Float[Tensor, "B 3"] | None = None,
-                         object_rows: Int[Tensor, " B"] | None = None) -> Sampled:
+                         object_rows: Int[Tensor, " B"] | None = None,
+                         start: Start | None = None) -> Sampled:
         """One motion per row of ``condition`` from the prior. A grounded model decodes
         from ``region`` when given, else from the objects ``object_rows`` (rows of the
         scene's object table) when given, else from its own best choice
-        (``choose_target``)."""
+        (``choose_target``); a model with ``start_state`` continues from ``start``."""
         if self.config.grounded and region is None:
             if object_rows is not None:
                 region = self.object_region(scene, object_rows)
@@ -448,8 +493,8 @@ class HumaniseCVAE(nn.Module):
         vector = condition.vector
         z = torch.randn(len(vector), self.config.latent, generator=generator,
                         device=vector.device)
-        return Sampled(self.decode(z, condition, scene, region, frames, object_rows),
-                       condition, region)
+        return Sampled(self.decode(z, condition, scene, region, frames, object_rows,
+                                   start=start), condition, region)
 
 
 def has_objects(scene: SceneInput) -> bool:

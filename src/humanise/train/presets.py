@@ -74,10 +74,11 @@ def grounded() -> TrainConfig:
 
 
 def objects() -> TrainConfig:
-    """``cpu`` grounded on object instances (``humanise.model.object_grounder``): the
-    shipped model."""
+    """``cpu`` grounded on object instances (``humanise.model.object_grounder``), and
+    able to continue from a given first frame (``start_state``): the shipped model."""
     base = cpu()
-    return replace(base, model=replace(base.model, grounded=True, grounding="objects"),
+    return replace(base, model=replace(base.model, grounded=True, grounding="objects",
+                                       start_state=True),
                    data=replace(base.data, paraphrases=2))
 
 

@@ -34,6 +34,9 @@ log = logging.getLogger(__name__)
 STAGES = ("all", "grounding")
 TRAINED_IN_GROUNDING = "object_grounder.relations."
 """The parameters the grounding stage trains (by name prefix)."""
+NEW_FROM_INIT = (TRAINED_IN_GROUNDING, "start_proj.", "no_start")
+"""Parameters a model may have that its init lacks (by name prefix): the relation scorer
+and the start-state slot start as this model's initialisation."""
 
 
 def check_stage(config: TrainConfig, world_size: int) -> None:
@@ -58,8 +61,10 @@ def check_stage(config: TrainConfig, world_size: int) -> None:
 def check_init(config: TrainConfig) -> None:
     """One ``UserError`` line when ``config.init`` is no model of this run's shape: its
     model config must be the run's but for ``relations``, where the scene encoder was
-    pre-trained (the init's weights replace it) and actions added after its own (a model
-    taught more actions: ``start_from_init`` grows its action head)."""
+    pre-trained (the init's weights replace it), actions added after its own (a model
+    taught more actions: ``start_from_init`` grows its action head), the decoder's time
+    codes (``motion.length_codes``) and the start-state slot (``start_state``), which
+    the same weights take."""
     if not config.init:
         return
     path = Path(config.init) / "model.json"
@@ -79,7 +84,9 @@ def check_init(config: TrainConfig) -> None:
                         path)
     init_model = dataclasses.replace(
         init_model, relations=mine.relations, actions=mine.actions,
-        scene=dataclasses.replace(init_model.scene, pretrained=mine.scene.pretrained))
+        start_state=mine.start_state, start_dropout=mine.start_dropout,
+        scene=dataclasses.replace(init_model.scene, pretrained=mine.scene.pretrained),
+        motion=dataclasses.replace(init_model.motion, length_codes=mine.motion.length_codes))
     differ = _differing(as_dict(init_model), as_dict(mine))
     if differ:
         raise UserError(f"init: its model differs from this run's in {', '.join(differ)}",
@@ -88,7 +95,7 @@ def check_init(config: TrainConfig) -> None:
 
 def start_from_init(model: HumaniseCVAE, config: TrainConfig) -> None:
     """Load ``config.init``'s model weights into ``model`` (``check_init`` passed): only
-    the relation scorer's may be missing, and the action head's output for actions the
+    those of ``NEW_FROM_INIT`` may be missing, and the action head's output for actions the
     init did not know starts as this model's initialisation."""
     from humanise.data import checkpoint
 
@@ -97,7 +104,7 @@ def start_from_init(model: HumaniseCVAE, config: TrainConfig) -> None:
     state = {k[6:]: v for k, v in tensors.items() if k.startswith("model.")}
     state = grown_action_head(state, model.state_dict())
     missing, unexpected = model.load_state_dict(state, strict=False)
-    foreign = [k for k in missing if not k.startswith(TRAINED_IN_GROUNDING)]
+    foreign = [k for k in missing if not k.startswith(NEW_FROM_INIT)]
     if foreign or unexpected:
         raise UserError(f"init: its weights do not fit this model ({len(foreign)} missing, "
                         f"{len(unexpected)} unexpected)", run / "model.safetensors")

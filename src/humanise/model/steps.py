@@ -1,0 +1,97 @@
+"""Multi-step instructions (issue #21): "walk to the table, then sit on the sofa" as one
+motion per sample, step after step.
+
+The instruction is split into steps (``humanise.synth.instructions``); each step is
+grounded in the scene and generated from the previous step's last frame
+(``Generator.generate(start=...)``: sample i of a step continues sample i of the one
+before), so each sample is one whole motion. A step's first frame is the previous step's
+last, exactly; the joined motion keeps it once, so step i spans frames
+``[first_frame, last_frame]`` and shares its first with the step before. Step i is
+sampled with seed ``seed + i``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from humanise.model.continuation import StartState
+from humanise.motion.types import Motion
+from humanise.synth.instructions import split_instruction
+
+if TYPE_CHECKING:
+    from humanise.model.generator import ChosenObject, Generation, Generator
+    from humanise.scene.types import Scene
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step of a joined generation."""
+
+    text: str
+    first_frame: int
+    """Its first frame in the joined motion (the previous step's last)."""
+    last_frame: int
+    """Its last frame (inclusive)."""
+    action: str
+    target_object: ChosenObject | None
+    target_centre: list[float]
+    """Scene frame, metres."""
+    seed: int
+
+    def as_json(self) -> dict[str, Any]:
+        return {**dataclasses.asdict(self), "target_object": (
+            None if self.target_object is None else dataclasses.asdict(self.target_object))}
+
+
+def generate_steps(generator: Generator, scene: Scene, text: str, k: int = 10,
+                   frames: int = 60, seed: int = 0, start: StartState | None = None,
+                   **options: Any) -> Generation:
+    """k motions doing the steps of ``text`` one after the other, ``frames`` frames per
+    step; the ``Generation`` of the last step with the joined motions, its ``steps`` and,
+    in its meta, every step's. One step: ``generator.generate`` as it is."""
+    texts = split_instruction(text)
+    if len(texts) == 1:
+        return generator.generate(scene, text, k=k, frames=frames, seed=seed,
+                                  start=start, **options)
+    parts: list[Generation] = []
+    for number, step_text in enumerate(texts):
+        part = generator.generate(scene, step_text, k=k, frames=frames, seed=seed + number,
+                                  start=start, **options)
+        parts.append(part)
+        start = StartState.from_motions(part.motions, -1)
+    return _joined(text, texts, parts, seed)
+
+
+def _joined(text: str, texts: list[str], parts: list[Generation], seed: int) -> Generation:
+    steps, first = [], 0
+    for number, (step_text, part) in enumerate(zip(texts, parts, strict=True)):
+        last = first + part.motions[0].num_frames - 1
+        steps.append(Step(step_text, first, last, part.action, part.target_object,
+                          [round(float(v), 4) for v in part.target_centre], seed + number))
+        first = last
+    motions = [_concatenated([part.motions[i] for part in parts], text, seed, i)
+               for i in range(len(parts[0].motions))]
+    final = parts[-1]
+    meta = {**final.meta, "seed": seed, "frames": sum(p.meta["frames"] for p in parts)
+            - (len(parts) - 1), "frames_per_step": final.meta["frames"],
+            "steps": [s.as_json() for s in steps]}
+    return dataclasses.replace(final, text=text, motions=motions, meta=meta, steps=steps)
+
+
+def _concatenated(pieces: list[Motion], text: str, seed: int, sample: int) -> Motion:
+    """One sample's steps as one motion: each later step without its first frame (the
+    previous step's last)."""
+    def joined(field: str) -> np.ndarray:
+        arrays = [getattr(m, field) for m in pieces]
+        return np.concatenate([arrays[0]] + [a[1:] for a in arrays[1:]])
+
+    last = pieces[-1]
+    return Motion(fps=last.fps, trans=joined("trans"), global_orient=joined("global_orient"),
+                  body_pose=joined("body_pose"), betas=pieces[0].betas,
+                  body_backend=last.body_backend, action=last.action,
+                  source={"generated": text, "seed": seed, "sample": sample,
+                          "steps": len(pieces)})
