@@ -175,3 +175,74 @@ def test_export_ships_a_run_in_half_precision(scored_run, tiny_dataset, tmp_path
     clips = [full.motions[0]]
     np.testing.assert_allclose(Recognizer.load(out).embed(clips),
                                Recognizer.load(scored_run).embed(clips), atol=0.05)
+
+
+@pytest.fixture(scope="module")
+def continuing_run(tiny_dataset, tmp_path_factory):
+    """A tiny object-grounded run that continues from a pose (multi-step cases)."""
+    run = tmp_path_factory.mktemp("continuing") / "run"
+    assert main(["train", "--data", str(tiny_dataset), "--out", str(run), "--preset", "tiny",
+                 "--no-progress", "--set", "model.grounded=true", "--set",
+                 "model.grounding=objects", "--set", "model.start_state=true",
+                 "--max-steps", "6"]) == 0
+    return run
+
+
+def test_a_multi_step_case_is_judged_step_by_step(continuing_run, scored_run, tmp_path):
+    """Each step is a case of its own on its frames of the joined motion; the later step
+    reports the pelvis step at its join, as the joined motion has it."""
+    import numpy as np
+
+    from humanise.eval.cases import file_cases
+    from humanise.model.generator import Generator
+    from humanise.model.steps import generate_steps
+    from humanise.scene.specs import load_scene_spec
+
+    cases = tmp_path / "cases.json"
+    steps = [{"text": "walk to the door", "action": "walk", "target": "door"},
+             {"text": "sit on the stool", "action": "sit", "target": "stool"}]
+    cases.write_text(json.dumps({
+        "format": "humanise.eval_cases", "version": 1, "frames": 24,
+        "cases": [{"steps": steps}, {"text": "sit on the stool", "action": "sit",
+                                     "target": "stool"}]}))
+    out = tmp_path / "steps.json"
+    assert _eval("--checkpoint", str(continuing_run), "--recognizer", str(scored_run),
+                 "--cases", str(cases), "--scene", "procedural:2", "--out", str(out)) == 0
+    row = json.loads(out.read_text())["models"][0]
+    ids = list(row["per_case"])
+    assert len(ids) == 3 and ids[0].endswith("#0") and ids[1].endswith("#1")
+    assert set(row["per_step"]) == {"1", "2"}
+    assert "join_pelvis_step_m" not in row["per_case"][ids[0]]
+    assert "join_pelvis_step_m" not in row["per_case"][ids[2]]
+    # the join figure is the joined motion's own
+    scene = load_scene_spec("procedural:2")
+    second = file_cases(cases, scene)[1]
+    whole = generate_steps(Generator.from_checkpoint(continuing_run), scene,
+                           second.chain.instruction, k=3, frames=24, seed=second.seed(0),
+                           anyway=True)
+    assert [s.text for s in whole.steps] == ["walk to the door", "sit on the stool"]
+    join = max(np.linalg.norm(np.diff(m.trans[22:25], axis=0), axis=-1).max()
+               for m in whole.motions[:2])
+    assert row["per_case"][ids[1]]["join_pelvis_step_m"] == pytest.approx(join, abs=1e-6)
+
+
+@pytest.mark.parametrize(("steps", "message"), [
+    ([{"text": "walk to the door", "action": "walk", "target": "door"}],
+     "case 1: steps must list two or more steps"),
+    ([{"text": "walk to the door, then sit on the stool", "action": "walk",
+       "target": "door"}, {"text": "sit on the stool", "action": "sit", "target": "stool"}],
+     "case 1, step 1: 'walk to the door, then sit on the stool' holds several steps"),
+    ([{"text": "walk to the door", "action": "walk", "target": "door"},
+      {"text": "sit on the piano", "action": "sit", "target": "piano"}],
+     "case 1, step 2: the scene has no 'piano'"),
+])
+def test_a_bad_multi_step_case_is_one_line(continuing_run, scored_run, tmp_path, capsys,
+                                           steps, message):
+    cases = tmp_path / "cases.json"
+    cases.write_text(json.dumps({"format": "humanise.eval_cases", "version": 1,
+                                 "cases": [{"steps": steps}]}))
+    out = tmp_path / "x.json"
+    code = _eval("--checkpoint", str(continuing_run), "--recognizer", str(scored_run),
+                 "--cases", str(cases), "--scene", "procedural:2", "--out", str(out))
+    _one_line_exit_2(capsys, code, message)
+    assert not out.exists()

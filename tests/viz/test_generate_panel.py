@@ -150,6 +150,50 @@ def test_a_click_while_generating_is_refused(make_app, anny_model, small_scene):
     assert not panel.button.disabled
 
 
+class ContinuingGenerator:
+    """Walks that begin where they are told to start (each step 1 m further along x)."""
+
+    def __init__(self, model) -> None:
+        self.model = model
+        self.texts: list[str] = []
+
+    def generate(self, scene, text, k=1, frames=60, seed=0, refine=True, start=None
+                 ) -> Generation:
+        self.texts.append(text)
+        shift = 0.0 if start is None else float(start.trans[0, 0]) + 0.5
+        return Generation(text=text, motions=[walking_motion(self.model, frames, (shift, 0))]
+                          * k, target_centre=np.full(3, np.nan), action="walk",
+                          action_probabilities={"walk": 1.0}, attention=None)
+
+
+def test_a_compound_instruction_shows_its_steps_on_the_timeline(make_app, anny_model,
+                                                                small_scene):
+    fake = ContinuingGenerator(anny_model)
+    app, panel = make_app(fake, small_scene, autoplay=False)
+    panel.text.value = "walk to the door, then walk to the toilet"
+    panel.k.value, panel.frames.value = 2, 30
+    click(panel)
+    assert fake.texts == ["walk to the door", "walk to the toilet"]
+    assert app.num_frames == 59 and len(app.tracks) == 2
+    assert [(s.first_frame, s.last_frame, s.text) for s in app.steps] == [
+        (0, 29, "walk to the door"), (29, 58, "walk to the toilet")]
+    timeline = of(app, panels.TimelinePanel)
+    assert timeline.steps.visible
+    assert "frames 1-30: walk to the door" in timeline.steps.content
+    assert "frames 30-59: walk to the toilet" in timeline.steps.content
+    assert "step 1 of 2: walk to the door" in timeline.status.content
+    app.set_frame(40)
+    assert "step 2 of 2: walk to the toilet" in timeline.status.content
+    # the second step goes on from the first's last frame: 2 m of walking without a jump
+    trans = app.tracks[0].motion.trans
+    assert np.abs(np.diff(trans[:, 0])).max() < 0.05
+    assert trans[-1, 0] - trans[0, 0] == pytest.approx(2.0, abs=1e-5)
+    # one sentence again: no steps
+    panel.text.value = "walk to the door"
+    click(panel)
+    assert app.steps == () and not timeline.steps.visible
+
+
 def test_object_at_takes_the_box_holding_the_centre_or_the_nearest(small_scene):
     furniture = [o for o in small_scene.objects if o.label not in ("wall", "floor", "ceiling")]
     obj = max(furniture, key=lambda o: float(np.prod(o.size)))

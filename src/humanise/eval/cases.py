@@ -19,6 +19,15 @@ Two sources:
 ``target`` is an object label of the scene; ``target_id`` picks one object when several
 share the label (``humanise scene info GLB`` lists them). ``frames`` (per case or for all)
 is the motion length to generate; the default is ``DEFAULT_FRAMES``.
+
+A multi-step case lists its ``steps`` instead, each a case of its own (text, action,
+target, target_id), generated together as one instruction (``humanise.model.steps``;
+``frames`` per step) and judged step by step on each step's frames:
+
+```json
+{"steps": [{"text": "walk to the table", "action": "walk", "target": "table"},
+           {"text": "sit on the sofa", "action": "sit", "target": "sofa"}], "frames": 60}
+```
 """
 
 from __future__ import annotations
@@ -40,6 +49,20 @@ CASES_FORMAT, CASES_VERSION = "humanise.eval_cases", 1
 DEFAULT_FRAMES = 90
 
 
+@dataclass(frozen=True)
+class Chain:
+    """Where a case stands in a multi-step case: step ``index`` of the steps ``texts``."""
+
+    chain_id: str
+    index: int
+    texts: tuple[str, ...]
+
+    @property
+    def instruction(self) -> str:
+        """The steps as one instruction (a semicolon always splits)."""
+        return "; ".join(self.texts)
+
+
 @dataclass
 class EvalCase:
     case_id: str
@@ -55,6 +78,8 @@ class EvalCase:
     relation: str | None = None
     """The sentence's spatial relation (``closest``, ``between``, ...; None: the target is
     named by its label alone, or unknown)."""
+    chain: Chain | None = None
+    """The multi-step case this case is a step of (None: a case of its own)."""
 
     @property
     def relation_family(self) -> str:
@@ -77,8 +102,10 @@ class EvalCase:
 
     def seed(self, seed: int) -> int:
         """This case's sampling seed: from the run's seed and the case id only, so a case
-        draws the same samples whatever else is evaluated."""
-        return (seed * 1_000_003 + zlib.crc32(self.case_id.encode())) % (2**31)
+        draws the same samples whatever else is evaluated (every step of a multi-step case
+        draws from the case's own)."""
+        key = self.case_id if self.chain is None else self.chain.chain_id
+        return (seed * 1_000_003 + zlib.crc32(key.encode())) % (2**31)
 
 
 def split_cases(root: Path, split: str, actions: tuple[str, ...], max_frames: int,
@@ -123,20 +150,49 @@ def file_cases(path: Path, scene: Scene) -> list[EvalCase]:
     cases = []
     for k, entry in enumerate(entries):
         where = f"case {k + 1}"
-        if not isinstance(entry, dict) or not all(isinstance(entry.get(key), str)
-                                                  for key in ("text", "action", "target")):
-            raise UserError(f"{where}: needs text, action and target strings", path)
-        if entry["action"] not in REGISTRY:
-            raise UserError(f"{where}: unknown action {entry['action']!r} (one of "
-                            f"{', '.join(REGISTRY)})", path)
+        if not isinstance(entry, dict) or "steps" not in entry:
+            _check_entry(entry, where, path)
         frames = entry.get("frames", default_frames)
         if not isinstance(frames, int) or not 2 <= frames <= 600:
             raise UserError(f"{where}: frames {frames!r} (2 to 600)", path)
+        if "steps" in entry:
+            cases += _chain_cases(entry["steps"], scene, k, frames, where, path)
+            continue
         target = _find_target(scene, entry, where, path)
         cases.append(EvalCase(case_id=f"{scene.scene_id}:{k}:{entry['text']}", scene=scene,
                               text=entry["text"], action=entry["action"], target=target,
                               frames=frames))
     return cases
+
+
+def _check_entry(entry: object, where: str, path: Path) -> None:
+    if not isinstance(entry, dict) or not all(isinstance(entry.get(key), str)
+                                              for key in ("text", "action", "target")):
+        raise UserError(f"{where}: needs text, action and target strings", path)
+    if entry["action"] not in REGISTRY:
+        raise UserError(f"{where}: unknown action {entry['action']!r} (one of "
+                        f"{', '.join(REGISTRY)})", path)
+
+
+def _chain_cases(steps: object, scene: Scene, k: int, frames: int, where: str, path: Path
+                 ) -> list[EvalCase]:
+    """The steps of a multi-step case, each a case of its own."""
+    from humanise.synth.instructions import split_instruction
+
+    if not isinstance(steps, list) or len(steps) < 2:
+        raise UserError(f"{where}: steps must list two or more steps", path)
+    for n, step in enumerate(steps, 1):
+        _check_entry(step, f"{where}, step {n}", path)
+        if len(split_instruction(step["text"])) != 1:
+            raise UserError(f"{where}, step {n}: {step['text']!r} holds several steps; "
+                            "give each its own", path)
+    texts = tuple(step["text"] for step in steps)
+    chain_id = f"{scene.scene_id}:{k}:" + " / ".join(texts)
+    return [EvalCase(case_id=f"{chain_id}#{n}", scene=scene, text=step["text"],
+                     action=step["action"],
+                     target=_find_target(scene, step, f"{where}, step {n + 1}", path),
+                     frames=frames, chain=Chain(chain_id, n, texts))
+            for n, step in enumerate(steps)]
 
 
 def _find_target(scene: Scene, entry: dict, where: str, path: Path) -> SceneObject:

@@ -67,11 +67,13 @@ class CasePool:
 
 
 def _groups(cases: list[EvalCase]) -> list[list[EvalCase]]:
-    """Consecutive cases of one scene, at most ``CASES_PER_TASK`` a group."""
+    """Consecutive cases of one scene, at most ``CASES_PER_TASK`` a group but for the
+    steps of a multi-step case, which stay together (its first step generates them all)."""
     groups: list[list[EvalCase]] = []
     for case in cases:
+        later_step = case.chain is not None and case.chain.index > 0
         if (not groups or groups[-1][-1].scene is not case.scene
-                or len(groups[-1]) >= CASES_PER_TASK):
+                or (len(groups[-1]) >= CASES_PER_TASK and not later_step)):
             groups.append([])
         groups[-1].append(case)
     return groups

@@ -248,6 +248,7 @@ def model_figures(generator: Any, cases: list[EvalCase], options: EvalOptions,
     takes = tuple(getattr(generator, "takes", ()))
     per_case: dict[str, dict[str, float]] = {}
     features: dict[str, np.ndarray] = {}
+    chains: dict[str, Any] = {}  # a multi-step case's generation, for its later steps
     for case, tree in _with_trees(cases):
         given: dict[str, Any] = {}
         if options.baseline != "none" and "action" in takes:
@@ -255,15 +256,23 @@ def model_figures(generator: Any, cases: list[EvalCase], options: EvalOptions,
         if options.baseline == "gt-action-target":
             given["target_centre"] = case.target.center  # a grounded run's region, too
         betas = case.truth.betas if case.truth is not None else None
-        generation = generator.generate(case.scene, case.text, k=k, frames=case.frames,
-                                        seed=case.seed(options.seed), betas=betas,
-                                        refine=options.refine, anyway=True, **given)
-        figures, feats = _case_figures(case, generation.motions, bodies,
+        join: float | None = None
+        if case.chain is None:
+            generation = generator.generate(case.scene, case.text, k=k, frames=case.frames,
+                                            seed=case.seed(options.seed), betas=betas,
+                                            refine=options.refine, anyway=True, **given)
+            motions, action = generation.motions, generation.action
+            chosen = getattr(generation, "target_object", None)
+        else:
+            motions, action, chosen, join = _step_of_chain(generator, case, chains, k, betas,
+                                                           options)
+        figures, feats = _case_figures(case, motions, bodies,
                                        SuccessTest(case, bodies.feet, tree),
                                        GoalTarget(_target_points(case)), options, recognizer,
                                        tree)
-        figures["action_head_correct"] = float(generation.action == case.action)
-        chosen = getattr(generation, "target_object", None)
+        figures["action_head_correct"] = float(action == case.action)
+        if join is not None:
+            figures["join_pelvis_step_m"] = join
         if chosen is not None:
             figures["grounding_correct"] = float(chosen.id == case.target.id)
         per_case[case.case_id] = figures
@@ -272,6 +281,38 @@ def model_figures(generator: Any, cases: list[EvalCase], options: EvalOptions,
         if done is not None:
             done({case.case_id: figures}, {} if feats is None else {case.case_id: feats})
     return per_case, features
+
+
+def _step_of_chain(generator: Any, case: EvalCase, chains: dict[str, Any], k: int,
+                   betas: np.ndarray | None, options: EvalOptions
+                   ) -> tuple[list[Motion], str, Any, float | None]:
+    """A multi-step case's step: its frames of each sample (the whole instruction is
+    generated once, for its first step asked), the step's action and object, and for a
+    later step the largest frame-to-frame pelvis step around its join (metres)."""
+    from humanise.model.steps import generate_steps
+
+    chain = case.chain
+    assert chain is not None
+    if chain.chain_id not in chains:
+        chains[chain.chain_id] = generate_steps(
+            generator, case.scene, chain.instruction, k=k, frames=case.frames,
+            seed=case.seed(options.seed), betas=betas, refine=options.refine, anyway=True)
+    whole = chains[chain.chain_id]
+    step = whole.steps[chain.index]
+    motions = [_frames(m, step.first_frame, step.last_frame + 1) for m in whole.motions]
+    join = None
+    if chain.index > 0:
+        around = slice(max(step.first_frame - 1, 0), step.first_frame + 2)
+        join = max(float(np.linalg.norm(np.diff(m.trans[around], axis=0), axis=-1).max())
+                   for m in whole.motions[:options.samples])
+    return motions, step.action, step.target_object, join
+
+
+def _frames(motion: Motion, first: int, stop: int) -> Motion:
+    return Motion(fps=motion.fps, trans=motion.trans[first:stop],
+                  global_orient=motion.global_orient[first:stop],
+                  body_pose=motion.body_pose[first:stop], betas=motion.betas,
+                  body_backend=motion.body_backend, action=motion.action, source=motion.source)
 
 
 def _check_baseline(generator: Any, baseline: str, name: str) -> None:
@@ -440,6 +481,13 @@ def summarise(cases: list[EvalCase], per_case: dict[str, dict[str, float]],
                                           for a, ids in sorted(by_action.items())},
                            "per_relation_family": {f: _means([per_case[i] for i in ids])
                                                    for f, ids in sorted(by_family.items())}}
+    by_step: dict[str, list[str]] = {}  # multi-step cases: their first steps, second, ...
+    for case in cases:
+        if case.chain is not None and case.case_id in per_case:
+            by_step.setdefault(str(case.chain.index + 1), []).append(case.case_id)
+    if by_step:
+        out["per_step"] = {n: _means([per_case[i] for i in ids])
+                           for n, ids in sorted(by_step.items(), key=lambda kv: int(kv[0]))}
     if features:
         pooled = np.concatenate([features[i] for i in ordered if i in features])
         out["overall"]["diversity"] = feature_stats.diversity(pooled)

@@ -47,16 +47,18 @@ class Step:
             None if self.target_object is None else dataclasses.asdict(self.target_object))}
 
 
-def generate_steps(generator: Generator, scene: Scene, text: str, k: int = 10,
+def generate_steps(generator: Generator | Any, scene: Scene, text: str, k: int = 10,
                    frames: int = 60, seed: int = 0, start: StartState | None = None,
                    **options: Any) -> Generation:
     """k motions doing the steps of ``text`` one after the other, ``frames`` frames per
-    step; the ``Generation`` of the last step with the joined motions, its ``steps`` and,
-    in its meta, every step's. One step: ``generator.generate`` as it is."""
+    step, by ``generator`` (a ``Generator``, or anything with its ``generate``): the
+    ``Generation`` of the last step with the joined motions, its ``steps`` and, in its
+    meta, every step's. One step: ``generator.generate`` as it is."""
     texts = split_instruction(text)
-    if len(texts) == 1:
+    if len(texts) == 1:  # as the generator is asked without steps (no start: none passed)
+        started: dict[str, Any] = {} if start is None else {"start": start}
         return generator.generate(scene, text, k=k, frames=frames, seed=seed,
-                                  start=start, **options)
+                                  **started, **options)
     parts: list[Generation] = []
     for number, step_text in enumerate(texts):
         part = generator.generate(scene, step_text, k=k, frames=frames, seed=seed + number,
@@ -76,8 +78,8 @@ def _joined(text: str, texts: list[str], parts: list[Generation], seed: int) -> 
     motions = [_concatenated([part.motions[i] for part in parts], text, seed, i)
                for i in range(len(parts[0].motions))]
     final = parts[-1]
-    meta = {**final.meta, "seed": seed, "frames": sum(p.meta["frames"] for p in parts)
-            - (len(parts) - 1), "frames_per_step": final.meta["frames"],
+    meta = {**final.meta, "seed": seed, "frames": motions[0].num_frames,
+            "frames_per_step": parts[0].motions[0].num_frames,
             "steps": [s.as_json() for s in steps]}
     return dataclasses.replace(final, text=text, motions=motions, meta=meta, steps=steps)
 

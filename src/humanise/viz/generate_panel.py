@@ -19,6 +19,10 @@ for each other, saying so), then shows the result through the app like any other
 - the sentence, the predicted action and its probability, the target and the time taken
   in the status line and the caption.
 
+An instruction of several steps ("walk to the door, then sit on the stool") is generated
+step after step (``humanise.model.steps.generate_steps``: T frames each, one joined motion
+per sample); the timeline lists the steps and the target shown is the last step's.
+
 Errors the user can cause (an empty sentence, no scene) show in the status line as one
 line (``UserError``); nothing is registered.
 """
@@ -39,9 +43,10 @@ import numpy as np
 from jaxtyping import Float
 
 from humanise.errors import UserError
+from humanise.model.steps import generate_steps
 from humanise.motion.types import Motion
 from humanise.scene.types import Scene, SceneObject
-from humanise.viz.viewer import Highlight, ViewerApp
+from humanise.viz.viewer import Highlight, TimelineStep, ViewerApp
 
 if TYPE_CHECKING:
     from humanise.model.generator import Generation, Generator
@@ -321,8 +326,9 @@ class GeneratePanel:
             if shared is not None:
                 self.status.content = WORKING
             start = time.perf_counter()  # the time taken, not the time waited
-            generation = model.generate(scene, text, k=request.k, frames=request.frames,
-                                        seed=request.seed, refine=self.refine)
+            generation = generate_steps(model, scene, text, k=request.k,
+                                        frames=request.frames, seed=request.seed,
+                                        refine=self.refine)
         seconds = time.perf_counter() - start
         if self.app.closed:
             log.info("the tab closed while generating %r: result dropped", text)
@@ -352,7 +358,9 @@ class GeneratePanel:
             centre=(float(centre[0]), float(centre[1]), float(centre[2])) if finite else None))
         self.show_attention()
         named = [(f"{NAME}[{i}]", motion) for i, motion in enumerate(generation.motions)]
-        app.set_motions([*named, *self.extra_motions])
+        app.set_motions([*named, *self.extra_motions],
+                        [TimelineStep(s.first_frame, s.last_frame, s.text)
+                         for s in getattr(generation, "steps", ())])
         if started is not None:
             self.shown = dataclasses.replace(self.shown,
                                              shown_seconds=time.perf_counter() - started)

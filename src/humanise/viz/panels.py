@@ -277,8 +277,9 @@ class TimelinePanel:
 
     Controls: play/pause, frame slider, speed, which motion to show (one or all together),
     side-by-side spacing (each motion shifted along x by its index times the spacing), and a
-    ghost trail of every n-th pose. Playback runs in a background thread that stops with the
-    app.
+    ghost trail of every n-th pose; a multi-step motion's steps are listed under them and
+    the status line names the step of the frame shown. Playback runs in a background
+    thread that stops with the app.
     """
 
     def __init__(self) -> None:
@@ -302,6 +303,7 @@ class TimelinePanel:
             self.ghost_every = gui.add_slider("Ghost every n frames", 1, 60, 1,
                                               initial_value=10)
             self.status = gui.add_markdown("")
+            self.steps = gui.add_markdown("", visible=False)
         self.play_button.on_click(lambda _: self.toggle())
         self.frame_slider.on_update(lambda _: app.set_frame(int(self.frame_slider.value)))
         self.show.on_update(lambda _: self._layout())
@@ -365,6 +367,11 @@ class TimelinePanel:
         total = self.app.num_frames
         self.frame_slider.max = max(total - 1, 1)
         self.frame_slider.value = min(self.app.frame, max(total - 1, 0))
+        # a multi-step motion: its steps and their frames under the slider
+        self.steps.content = "  \n".join(
+            f"{n + 1}. frames {s.first_frame + 1}-{s.last_frame + 1}: {html.escape(s.text)}"
+            for n, s in enumerate(self.app.steps))
+        self.steps.visible = bool(self.app.steps)
         for k, track in enumerate(tracks):
             t = min(self.app.frame, track.num_frames - 1)
             self.meshes.append(self.app.nodes.add_mesh_simple(
@@ -382,8 +389,13 @@ class TimelinePanel:
         if int(self.frame_slider.value) != frame:
             self.frame_slider.value = frame
         total = self.app.num_frames
-        self.status.content = (f"frame {frame + 1} / {total}, {frame / self.app.fps:.2f} s"
-                               if total else "no motion")
+        status = (f"frame {frame + 1} / {total}, {frame / self.app.fps:.2f} s"
+                  if total else "no motion")
+        step = self.app.step_at(frame)
+        if step is not None:
+            status += (f"; step {step[0] + 1} of {len(self.app.steps)}: "
+                       f"{html.escape(step[1].text)}")
+        self.status.content = status
 
     @_serialised
     def _layout(self) -> None:

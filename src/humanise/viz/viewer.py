@@ -89,6 +89,16 @@ class Track:
 
 
 @dataclasses.dataclass(frozen=True)
+class TimelineStep:
+    """One step of a multi-step motion (``humanise.model.steps``): frames
+    ``first_frame`` to ``last_frame`` (inclusive) do ``text``."""
+
+    first_frame: int
+    last_frame: int
+    text: str
+
+
+@dataclasses.dataclass(frozen=True)
 class Highlight:
     """What to mark in the scene: the target object of a sentence, its anchors and a
     predicted target centre.
@@ -131,6 +141,7 @@ class ViewerApp:
         self.lock = threading.RLock()
         self.scene: Scene | None = None
         self.tracks: list[Track] = []
+        self.steps: tuple[TimelineStep, ...] = ()
         self.frame = 0
         self.playing = False
         self.highlight = Highlight()
@@ -223,9 +234,11 @@ class ViewerApp:
         if self._built:
             self.scene_changed.emit()
 
-    def set_motions(self, motions: Sequence[tuple[str, Motion]]) -> None:
+    def set_motions(self, motions: Sequence[tuple[str, Motion]],
+                    steps: Sequence[TimelineStep] = ()) -> None:
         """Show these motions (name, clip) together, posed through their body model; clips
-        at another frame rate than the first are resampled to it."""
+        at another frame rate than the first are resampled to it. ``steps``: the steps of
+        a multi-step motion, marked on the timeline."""
         from humanise.motion.measures import pose
         from humanise.motion.resample import resample
 
@@ -241,10 +254,19 @@ class ViewerApp:
                                 palette.body_color(k)))
         with self.lock:
             self.tracks = tracks
+            self.steps = tuple(steps)
             self.frame = 0
         if self._built:
             self.motions_changed.emit()
             self.frame_changed.emit()
+
+    def step_at(self, frame: int) -> tuple[int, TimelineStep] | None:
+        """The (index, step) a frame belongs to (a shared first frame: the later step)."""
+        found = None
+        for number, step in enumerate(self.steps):
+            if step.first_frame <= frame <= step.last_frame:
+                found = (number, step)
+        return found
 
     @property
     def num_frames(self) -> int:
