@@ -216,3 +216,20 @@ def test_the_living_room_app_c_cases_name_objects_their_actions_suit(realdata):
     assert all(spec(c.action).usable(c.target) for c in cases)
     opened = {c.target.id for c in cases if c.action == "open"}
     assert opened == {o.id for o in scene.objects_of("cabinet")}  # both cabinets
+
+
+def test_the_living_room_step_cases_pair_every_step_with_itself_alone(realdata):
+    from pathlib import Path
+
+    from humanise.scene import load
+    from humanise.synth.actions import spec
+
+    scene = load(realdata / "living_room" / "living_room.glb")
+    cases = file_cases(Path(__file__).parents[2] / "benchmarks/cases/living_room_steps.json",
+                       scene)
+    steps = [c for c in cases if c.chain is not None]
+    alone = {(c.text, c.action, c.target.id) for c in cases if c.chain is None}
+    assert len({c.chain.chain_id for c in steps}) == 6
+    assert {(c.text, c.action, c.target.id) for c in steps} == alone
+    assert all(spec(c.action).usable(c.target) for c in cases)
+    assert all(c.seed(0) == steps[0].seed(0) for c in steps[:2])  # one draw per instruction

@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import PIL.Image
 import pytest
 import torch
 
@@ -127,6 +128,21 @@ def test_the_cli_writes_the_steps(continuing_run, tmp_path, capsys):
     steps = json.loads(str(np.load(out)["steps_json"]))
     assert [s["text"] for s in steps] == ["walk to the door", "turn to the window"]
     assert all(m.num_frames == 31 for m in load_motions(out))
+    # the render lists the steps: a strip of the file differs from one of the same motion
+    # without them in the label's corner only
+    from humanise.viz.sources import load_steps
+
+    assert load_steps(out) == ((0, 15, "walk to the door"), (15, 30, "turn to the window"))
+    plain = tmp_path / "plain.npz"
+    save_motions(load_motions(out), plain)
+    assert load_steps(plain) == ()
+    images = []
+    for motion, png in ((out, tmp_path / "steps.png"), (plain, tmp_path / "plain.png")):
+        assert main(["render", "--scene", "procedural:2", "--motion", str(motion), "--strip",
+                     "3", "--size", "160x120", "--out", str(png)]) == 0
+        images.append(np.asarray(PIL.Image.open(png)).astype(int))
+    changed = np.argwhere(np.abs(images[0] - images[1]).sum(-1) > 0)
+    assert len(changed) and changed[:, 0].max() < 20  # the label's rows at the top
     # and a continuation from that file's frame 10, one per sample
     again = tmp_path / "again.npz"
     assert main(["generate", "--checkpoint", str(continuing_run), "--scene", "procedural:2",

@@ -117,3 +117,80 @@ def test_an_action_added_in_a_test_module_synthesises(tmp_path, monkeypatch):
                 joints[0], motion.global_orient, frame, mesh[0], bodies.faces,
                 bodies.around))
         assert judged == [True, False], case.case_id
+
+
+PLUGIN = '''
+from humanise.synth.actions.walk import Walk
+
+
+class TiptoeTo(Walk):
+    def planner(self):
+        from humanise.motion.generators import plan_walk
+
+        def tiptoe(rig, style, fps):
+            plan, info = plan_walk(rig, style, fps)
+            return plan, {**info, "tiptoe": True}
+
+        return tiptoe
+
+
+def actions():
+    return [TiptoeTo("tiptoe_to", ("tiptoe to",), "none", uses_free_run=True)]
+'''
+
+
+def _plugin(site, name="humanise_tiptoe", target="humanise_tiptoe:actions"):
+    """An installed plug-in package: its module and a dist-info with the entry point."""
+    import sys
+
+    sys.modules.pop(name, None)  # another test's plug-in of the same name
+    site.mkdir(exist_ok=True)
+    (site / f"{name}.py").write_text(PLUGIN)
+    info = site / f"{name}-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(f"[humanise.actions]\ntiptoe_to = {target}\n")
+
+
+def test_a_plugged_in_action_synthesises_in_spawned_workers(tmp_path, monkeypatch):
+    """An action from an installed package's entry point is registered in every process:
+    two spawned synthesis workers make its samples."""
+    from humanise.synth.actions import load_plugins
+
+    _plugin(tmp_path / "site")
+    monkeypatch.syspath_prepend(str(tmp_path / "site"))  # spawned workers inherit sys.path
+    try:
+        assert load_plugins() == ["tiptoe_to"] and names()[-1] == "tiptoe_to"
+        config = SynthConfig(scenes="procedural:2", motions="procedural:1",
+                             points_per_m2=400.0, actions=("tiptoe_to",))
+        summary = synthesize(config, tmp_path / "data", workers=2, progress=False)
+        dataset = open_dataset(tmp_path / "data")
+        assert len(dataset) == sum(summary["accepted"].values()) >= 4
+        assert {record.action for record in dataset} == {"tiptoe_to"}
+        clip = load_motion(tmp_path / "data" / "motions"
+                           / f"{dataset[0].source_motion_id}.npz")
+        assert clip.source["tiptoe"] is True
+    finally:
+        REGISTRY.pop("tiptoe_to", None)
+
+
+@pytest.mark.parametrize(("target", "message"), [
+    ("humanise_tiptoe:nothing", "failed to load: AttributeError"),
+    ("humanise_tiptoe:PLUGIN_NAME", "gives no ActionSpec (got str)"),
+    ("humanise_tiptoe:walk_again", "takes the name of the built-in action 'walk'"),
+])
+def test_a_broken_plugin_is_one_line(tmp_path, monkeypatch, target, message):
+    from humanise.synth.actions import load_plugins
+
+    _plugin(tmp_path / "site", target=target)
+    extra = ("PLUGIN_NAME = 'tiptoe'\n"
+             "def walk_again():\n    return [TiptoeTo('walk', ('walk to',), 'none')]\n")
+    module = tmp_path / "site" / "humanise_tiptoe.py"
+    module.write_text(module.read_text() + extra)
+    monkeypatch.syspath_prepend(str(tmp_path / "site"))
+    try:
+        with pytest.raises(UserError, match=re.escape(message)):
+            load_plugins()
+        assert REGISTRY["walk"].__class__.__name__ == "Walk"
+    finally:
+        REGISTRY.pop("tiptoe_to", None)

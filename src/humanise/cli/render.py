@@ -63,7 +63,7 @@ def run_render(args: argparse.Namespace) -> int:
     from humanise.motion.types import check_body
     from humanise.scene.specs import load_scene_spec
     from humanise.viz.render import RenderOptions, check_output, parse_size, render_to_file
-    from humanise.viz.sources import load_weights
+    from humanise.viz.sources import load_steps, load_weights
 
     if args.out.suffix.lower() in (".mp4", ".gif"):
         from humanise.extras import require
@@ -77,7 +77,8 @@ def run_render(args: argparse.Namespace) -> int:
     if args.attention is not None:
         weights = load_weights(args.attention, scene.num_points)
     options = RenderOptions(width=width, height=height, view=args.view, lod=args.mesh,
-                            cut_walls=not args.keep_walls, time_label=not args.no_time_label)
+                            cut_walls=not args.keep_walls, time_label=not args.no_time_label,
+                            steps=load_steps(args.motion))
     start = time.perf_counter()
     model = body.load(motion.body_backend)
     check_body(motion, model, args.motion)

@@ -58,9 +58,9 @@ def build_app(args: argparse.Namespace, server=None):
     from humanise.scene.specs import load_scene_spec
     from humanise.viz.generate_panel import TakingTurns, load_generator
     from humanise.viz.panels import default_panels
-    from humanise.viz.sources import load_motion_files
+    from humanise.viz.sources import load_motion_files, load_steps
     from humanise.viz.tabs import TabbedViewer
-    from humanise.viz.viewer import ViewerApp, make_server
+    from humanise.viz.viewer import TimelineStep, ViewerApp, make_server
 
     checkpoint = getattr(args, "checkpoint", None)
 
@@ -69,6 +69,8 @@ def build_app(args: argparse.Namespace, server=None):
     if args.data is not None and args.scene is not None:
         raise UserError("--scene and --data both give a scene: pass one of them")
     motions = load_motion_files(list(args.motion))
+    # a multi-step file's steps on the timeline (the first file that has them)
+    steps = next((found for found in map(load_steps, args.motion) if found), ())
     scene = load_scene_spec(args.scene) if args.scene is not None else None
     browser = None
     if args.data is not None:
@@ -107,7 +109,7 @@ def build_app(args: argparse.Namespace, server=None):
         app = ViewerApp(server, panels, lod=args.mesh, client=client)
         if browser is None:
             app.set_scene(scene)
-            app.set_motions(motions)
+            app.set_motions(motions, [TimelineStep(*step) for step in steps])
         return app
 
     return TabbedViewer(server, make_app)

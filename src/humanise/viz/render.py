@@ -68,6 +68,8 @@ class RenderOptions:
         body_color: RGB of the body.
         time_label: write the time and frame number in a corner of video frames (this also
             keeps GIF writers from merging identical consecutive frames).
+        steps: a multi-step motion's steps (first frame, last frame, text): video frames
+            name the step they show, a strip lists them.
     """
 
     width: int = 640
@@ -79,6 +81,7 @@ class RenderOptions:
     background: tuple[int, int, int] = (255, 255, 255)
     body_color: tuple[int, int, int] = palette.BODY_COLORS[0]
     time_label: bool = True
+    steps: tuple[tuple[int, int, str], ...] = ()
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -265,7 +268,12 @@ class MotionRenderer:
             draw_mesh(fb, self.camera, self.vertices[t], self.faces, self.options.body_color)
         image = fb.image()
         if self.options.time_label:
-            image = _label(image, f"{t / self.motion.fps:5.2f} s  {t + 1}/{self.num_frames}")
+            label = f"{t / self.motion.fps:5.2f} s  {t + 1}/{self.num_frames}"
+            shown = [(n, text) for n, (first, last, text) in enumerate(self.options.steps, 1)
+                     if first <= t <= last]
+            if shown:  # a shared first frame: the later step's
+                label += f"  step {shown[-1][0]}: {shown[-1][1]}"
+            image = _label(image, label)
         return image
 
     def frames(self, progress: bool = False) -> Iterator[np.ndarray]:
@@ -291,7 +299,11 @@ class MotionRenderer:
         for t, shade, alpha in zip(times, shades, alphas, strict=True):
             fb.depth[:] = self._background.depth  # later poses paint over earlier ones
             draw_mesh(fb, self.camera, self.vertices[t], self.faces, shade, alpha=float(alpha))
-        return fb.image()
+        image = fb.image()
+        if self.options.steps:
+            image = _label(image, "   ".join(f"{n}. {text}" for n, (_, _, text)
+                                             in enumerate(self.options.steps, 1)))
+        return image
 
 
 @functools.lru_cache(maxsize=4)

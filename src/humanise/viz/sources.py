@@ -28,6 +28,25 @@ def load_motion_files(paths: list[Path]) -> list[tuple[str, Motion]]:
     return named
 
 
+def load_steps(path: str | Path) -> tuple[tuple[int, int, str], ...]:
+    """The steps of a multi-step generation file (``steps_json``: first frame, last frame,
+    text each), or none for any other motion file."""
+    import json
+
+    path = Path(path)
+    if path.suffix.lower() != ".npz":
+        return ()
+    arrays = read_npz(path, "motion file", keys=("steps_json",))
+    if "steps_json" not in arrays:
+        return ()
+    try:
+        steps = json.loads(str(arrays["steps_json"]))
+        return tuple((int(s["first_frame"]), int(s["last_frame"]), str(s["text"]))
+                     for s in steps)
+    except (ValueError, TypeError, KeyError) as err:
+        raise UserError(f"field 'steps_json' is not a list of steps ({err})", path) from None
+
+
 def load_weights(path: str | Path, num_points: int) -> Float[np.ndarray, " N"]:
     """Per-point weights, one per scene point: a ``.npy`` file holding ``[N]`` (or
     ``[N, 1]``) finite floats, or the ``attention`` array of a ``humanise generate`` file."""

@@ -8,7 +8,12 @@ motion or data asks what an action is. Everything above (model, train, eval, viz
 cli) reads the specs here and never tests an action's name.
 
 To add an action: write a module with a spec (its targets, anchor frame, placements and
-contact test, fitting, generator, success test, verbs) and ``register`` it.
+contact test, fitting, generator, success test, verbs) and ``register`` it. To have it in
+every process (synthesis and evaluation workers are spawned, and import this registry
+afresh), publish it from an installed package as an entry point of the group
+``humanise.actions``: an ``ActionSpec``, a list of them, or a callable returning either.
+Plug-ins come after the built-in actions, in name order; one may not take a built-in
+action's name.
 """
 
 from __future__ import annotations
@@ -39,6 +44,41 @@ def register(action: ActionSpec) -> None:
 # the first four are the seed paper's; the next four its App. C's (new ones go after)
 for _spec in (WALK, SIT, STAND_UP, LIE_DOWN, JUMP_UP, TURN_TO, OPEN, PLACE):
     register(_spec)
+
+
+PLUGIN_GROUP = "humanise.actions"
+BUILT_IN = tuple(REGISTRY)
+
+
+def load_plugins() -> list[str]:
+    """Register the actions of installed plug-ins (entry points of ``PLUGIN_GROUP``);
+    returns their names. A plug-in that fails to load, gives no ``ActionSpec`` or takes a
+    built-in action's name is one ``UserError`` line."""
+    from importlib.metadata import entry_points
+
+    added = []
+    for point in sorted(entry_points(group=PLUGIN_GROUP), key=lambda p: p.name):
+        where = f"action plug-in {point.name!r} ({point.value})"
+        try:
+            value = point.load()
+            if callable(value) and not isinstance(value, ActionSpec):
+                value = value()
+        except Exception as err:  # someone else's code: say which, in one line
+            raise UserError(f"{where} failed to load: {type(err).__name__}: {err}") from None
+        found = [value] if isinstance(value, ActionSpec) else value
+        if not isinstance(found, list | tuple) or not found or not all(
+                isinstance(v, ActionSpec) for v in found):
+            raise UserError(f"{where} gives no ActionSpec (got {type(value).__name__})")
+        for action in found:
+            if action.name in BUILT_IN:
+                raise UserError(f"{where} takes the name of the built-in action "
+                                f"{action.name!r}")
+            register(action)
+            added.append(action.name)
+    return added
+
+
+load_plugins()
 
 
 def names() -> tuple[str, ...]:
@@ -77,4 +117,5 @@ def procedural(action: str, seed: int, **kwargs: Any) -> Motion:
     return build(planner, action, seed, **kwargs)
 
 
-__all__ = ["REGISTRY", "ActionSpec", "anchor_frame", "names", "procedural", "register", "spec"]
+__all__ = ["PLUGIN_GROUP", "REGISTRY", "ActionSpec", "anchor_frame", "load_plugins", "names",
+           "procedural", "register", "spec"]
