@@ -118,6 +118,15 @@ def test_two_steps_join_at_a_shared_frame(generator, room):
     np.testing.assert_array_equal(plain.motions[0].trans, first.motions[0].trans)
 
 
+def test_it_names_the_object_the_step_before_chose(generator, room):
+    joined = generate_steps(generator, room, "walk to the door and then sit on it", k=2,
+                            frames=12, refine=False)
+    first, second = joined.steps
+    assert first.target_object is not None
+    assert second.text == f"sit on the {first.target_object.label}"
+    assert joined.text == "walk to the door and then sit on it"
+
+
 def test_the_cli_writes_the_steps(continuing_run, tmp_path, capsys):
     out = tmp_path / "steps.npz"
     assert main(["generate", "--checkpoint", str(continuing_run), "--scene", "procedural:2",

@@ -235,6 +235,32 @@ def test_the_view_command_adds_the_panel_with_a_checkpoint_or_the_shipped_one(
         load_generator(None)
 
 
+def test_view_shows_the_steps_of_a_multi_step_file(tmp_path, monkeypatch, anny_model):
+    import json
+
+    from humanise.cli.view import build_app
+    from humanise.model import shipped
+    from humanise.motion.io import save_motions
+
+    steps = [{"text": "walk to the door", "first_frame": 0, "last_frame": 19},
+             {"text": "walk to the toilet", "first_frame": 19, "last_frame": 38}]
+    file = tmp_path / "steps.npz"
+    save_motions([walking_motion(anny_model, 39)] * 2, file,
+                 {"steps_json": np.array(json.dumps(steps))})
+    monkeypatch.setattr(shipped, "FOLDER", tmp_path / "nothing shipped")
+    viewer = build_app(argparse.Namespace(
+        scene="procedural:0", motion=[file], data=None, sample=None, host="127.0.0.1",
+        port=free_port(), mesh="proxy", checkpoint=None, device="cpu"))
+    try:
+        with TabClient(viewer.server.get_port()):
+            (app,) = viewer.wait_for_tabs(1).values()
+            assert [(s.first_frame, s.last_frame, s.text) for s in app.steps] == [
+                (0, 19, "walk to the door"), (19, 38, "walk to the toilet")]
+            assert "frames 20-39: walk to the toilet" in of(app, panels.TimelinePanel).steps.content
+    finally:
+        viewer.stop()
+
+
 def body_pixels(region: np.ndarray, samples: int = 4) -> int:
     """Pixels of the first ``samples`` bodies' colours (``viz.colors.BODY_COLORS``),
     however lit: saturated, their chroma pointing the way a body colour's does (the k

@@ -7,12 +7,14 @@ grounded in the scene and generated from the previous step's last frame
 before), so each sample is one whole motion. A step's first frame is the previous step's
 last, exactly; the joined motion keeps it once, so step i spans frames
 ``[first_frame, last_frame]`` and shares its first with the step before. Step i is
-sampled with seed ``seed + i``.
+sampled with seed ``seed + i``. "it" in a step names the object the step before chose
+("walk to the sofa and sit on it": "sit on the sofa").
 """
 
 from __future__ import annotations
 
 import dataclasses
+import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -61,11 +63,19 @@ def generate_steps(generator: Generator | Any, scene: Scene, text: str, k: int =
                                   **started, **options)
     parts: list[Generation] = []
     for number, step_text in enumerate(texts):
+        if parts and parts[-1].target_object is not None:
+            step_text = _it_named(step_text, parts[-1].target_object.label)
+            texts[number] = step_text
         part = generator.generate(scene, step_text, k=k, frames=frames, seed=seed + number,
                                   start=start, **options)
         parts.append(part)
         start = StartState.from_motions(part.motions, -1)
     return _joined(text, texts, parts, seed)
+
+
+def _it_named(text: str, label: str) -> str:
+    """``text`` with the pronoun "it" as "the ``label``"."""
+    return re.sub(r"\bit\b", f"the {label}", text, flags=re.IGNORECASE)
 
 
 def _joined(text: str, texts: list[str], parts: list[Generation], seed: int) -> Generation:
