@@ -29,7 +29,6 @@ from humanise.model.inputs import ModelScene
 from humanise.model.mentions import nothing_named
 from humanise.model.network import Condition, HumaniseCVAE, SceneInput, Start
 from humanise.model.objects import ObjectTable, object_batch
-from humanise.model.steps import Step
 from humanise.model.text_encoder import TextEncoder
 from humanise.motion.types import Motion
 from humanise.scene.types import Scene
@@ -90,6 +89,26 @@ class ChosenObject:
     id: int
     label: str
     probability: float
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step of a joined generation (``humanise.model.steps``)."""
+
+    text: str
+    first_frame: int
+    """Its first frame in the joined motion (the previous step's last)."""
+    last_frame: int
+    """Its last frame (inclusive)."""
+    action: str
+    target_object: ChosenObject | None
+    target_centre: list[float]
+    """Scene frame, metres."""
+    seed: int
+
+    def as_json(self) -> dict[str, Any]:
+        return {**dataclasses.asdict(self), "target_object": (
+            None if self.target_object is None else dataclasses.asdict(self.target_object))}
 
 
 TIE_RATIO = 0.5
@@ -302,10 +321,7 @@ class Generator:
                 None if guess is None else guess[0].cpu().numpy(), prepared, trans_t,
                 rotations, shape)
         if start is not None:
-            trans_t, rotations = blend_into_start(
-                trans_t, rotations,
-                torch.as_tensor(start.trans, dtype=trans_t.dtype, device=self.device),
-                start.rotations(self.device))
+            trans_t, rotations = self._begin_at(start, trans_t, rotations)
         rotvec = model.representation.axis_angle(rotations).cpu().numpy()
         trans = trans_t.cpu().numpy()
         centre = self._target_centre(scene, given_target, sampled.region, condition, grounding)
@@ -385,6 +401,14 @@ class Generator:
         frame = self.model.representation.encode(pelvis[:, None],
                                                  start.rotations(self.device)[:, None])[:, 0]
         return Start(frame, torch.ones(len(frame), dtype=torch.bool, device=self.device))
+
+    def _begin_at(self, start: StartState, trans: torch.Tensor, rotations: torch.Tensor
+                  ) -> tuple[torch.Tensor, torch.Tensor]:
+        """The motions with their first frame moved onto the start, exactly."""
+        return blend_into_start(trans, rotations,
+                                torch.as_tensor(start.trans, dtype=trans.dtype,
+                                                device=self.device),
+                                start.rotations(self.device))
 
     def _betas(self, betas: np.ndarray | None) -> torch.Tensor:
         """The body shape as a ``[1, num_betas]`` tensor (the body model's default)."""

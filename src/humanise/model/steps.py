@@ -15,38 +15,17 @@ from __future__ import annotations
 
 import dataclasses
 import re
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from humanise.model.continuation import StartState
+from humanise.model.generator import Generation, Generator, Step
 from humanise.motion.types import Motion
 from humanise.synth.instructions import split_instruction
 
 if TYPE_CHECKING:
-    from humanise.model.generator import ChosenObject, Generation, Generator
     from humanise.scene.types import Scene
-
-
-@dataclass(frozen=True)
-class Step:
-    """One step of a joined generation."""
-
-    text: str
-    first_frame: int
-    """Its first frame in the joined motion (the previous step's last)."""
-    last_frame: int
-    """Its last frame (inclusive)."""
-    action: str
-    target_object: ChosenObject | None
-    target_centre: list[float]
-    """Scene frame, metres."""
-    seed: int
-
-    def as_json(self) -> dict[str, Any]:
-        return {**dataclasses.asdict(self), "target_object": (
-            None if self.target_object is None else dataclasses.asdict(self.target_object))}
 
 
 def generate_steps(generator: Generator | Any, scene: Scene, text: str, k: int = 10,

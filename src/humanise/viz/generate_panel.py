@@ -43,7 +43,6 @@ import numpy as np
 from jaxtyping import Float
 
 from humanise.errors import UserError
-from humanise.model.steps import generate_steps
 from humanise.motion.types import Motion
 from humanise.scene.types import Scene, SceneObject
 from humanise.viz.viewer import Highlight, TimelineStep, ViewerApp
@@ -325,6 +324,8 @@ class GeneratePanel:
                 return ""
             if shared is not None:
                 self.status.content = WORKING
+            from humanise.model.steps import generate_steps
+
             start = time.perf_counter()  # the time taken, not the time waited
             generation = generate_steps(model, scene, text, k=request.k,
                                         frames=request.frames, seed=request.seed,
