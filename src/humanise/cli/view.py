@@ -60,7 +60,7 @@ def build_app(args: argparse.Namespace, server=None):
     from humanise.viz.panels import default_panels
     from humanise.viz.sources import load_motion_files, load_steps
     from humanise.viz.tabs import TabbedViewer
-    from humanise.viz.viewer import TimelineStep, ViewerApp, make_server
+    from humanise.viz.viewer import ViewerApp, make_server
 
     checkpoint = getattr(args, "checkpoint", None)
 
@@ -109,7 +109,7 @@ def build_app(args: argparse.Namespace, server=None):
         app = ViewerApp(server, panels, lod=args.mesh, client=client)
         if browser is None:
             app.set_scene(scene)
-            app.set_motions(motions, [TimelineStep(*step) for step in steps])
+            app.set_motions(motions, steps)
         return app
 
     return TabbedViewer(server, make_app)

@@ -299,20 +299,13 @@ def _step_of_chain(generator: Any, case: EvalCase, chains: dict[str, Any], k: in
             seed=case.seed(options.seed), betas=betas, refine=options.refine, anyway=True)
     whole = chains[chain.chain_id]
     step = whole.steps[chain.index]
-    motions = [_frames(m, step.first_frame, step.last_frame + 1) for m in whole.motions]
+    motions = [m.slice(step.first_frame, step.last_frame + 1) for m in whole.motions]
     join = None
     if chain.index > 0:
         around = slice(max(step.first_frame - 1, 0), step.first_frame + 2)
         join = max(float(np.linalg.norm(np.diff(m.trans[around], axis=0), axis=-1).max())
                    for m in whole.motions[:options.samples])
     return motions, step.action, step.target_object, join
-
-
-def _frames(motion: Motion, first: int, stop: int) -> Motion:
-    return Motion(fps=motion.fps, trans=motion.trans[first:stop],
-                  global_orient=motion.global_orient[first:stop],
-                  body_pose=motion.body_pose[first:stop], betas=motion.betas,
-                  body_backend=motion.body_backend, action=motion.action, source=motion.source)
 
 
 def _check_baseline(generator: Any, baseline: str, name: str) -> None:

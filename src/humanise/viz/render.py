@@ -38,6 +38,7 @@ from humanise.viz import colors as palette
 from humanise.viz import cutaway
 from humanise.viz.camera import Camera, side_view, top_view
 from humanise.viz.raster import Framebuffer, draw_mesh, draw_points
+from humanise.viz.sources import TimelineStep, step_at
 
 log = logging.getLogger(__name__)
 
@@ -81,7 +82,7 @@ class RenderOptions:
     background: tuple[int, int, int] = (255, 255, 255)
     body_color: tuple[int, int, int] = palette.BODY_COLORS[0]
     time_label: bool = True
-    steps: tuple[tuple[int, int, str], ...] = ()
+    steps: tuple[TimelineStep, ...] = ()
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -269,10 +270,9 @@ class MotionRenderer:
         image = fb.image()
         if self.options.time_label:
             label = f"{t / self.motion.fps:5.2f} s  {t + 1}/{self.num_frames}"
-            shown = [(n, text) for n, (first, last, text) in enumerate(self.options.steps, 1)
-                     if first <= t <= last]
-            if shown:  # a shared first frame: the later step's
-                label += f"  step {shown[-1][0]}: {shown[-1][1]}"
+            shown = step_at(self.options.steps, t)
+            if shown is not None:
+                label += f"  step {shown[0] + 1}: {shown[1].text}"
             image = _label(image, label)
         return image
 
@@ -301,7 +301,7 @@ class MotionRenderer:
             draw_mesh(fb, self.camera, self.vertices[t], self.faces, shade, alpha=float(alpha))
         image = fb.image()
         if self.options.steps:
-            image = _label(image, "   ".join(f"{n}. {text}" for n, (_, _, text)
+            image = _label(image, "   ".join(f"{n}. {step.text}" for n, step
                                              in enumerate(self.options.steps, 1)))
         return image
 

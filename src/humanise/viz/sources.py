@@ -6,7 +6,9 @@ Each reader raises ``UserError`` (one line naming the file and the problem) for 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from jaxtyping import Float
@@ -28,9 +30,27 @@ def load_motion_files(paths: list[Path]) -> list[tuple[str, Motion]]:
     return named
 
 
-def load_steps(path: str | Path) -> tuple[tuple[int, int, str], ...]:
-    """The steps of a multi-step generation file (``steps_json``: first frame, last frame,
-    text each), or none for any other motion file."""
+class TimelineStep(NamedTuple):
+    """One step of a multi-step motion (``humanise.model.steps``): frames
+    ``first_frame`` to ``last_frame`` (inclusive) do ``text``."""
+
+    first_frame: int
+    last_frame: int
+    text: str
+
+
+def step_at(steps: Sequence[TimelineStep], frame: int) -> tuple[int, TimelineStep] | None:
+    """The (index, step) a frame belongs to (a shared first frame: the later step's)."""
+    found = None
+    for number, step in enumerate(steps):
+        if step.first_frame <= frame <= step.last_frame:
+            found = (number, step)
+    return found
+
+
+def load_steps(path: str | Path) -> tuple[TimelineStep, ...]:
+    """The steps of a multi-step generation file (``steps_json``), or none for any other
+    motion file."""
     import json
 
     path = Path(path)
@@ -41,7 +61,7 @@ def load_steps(path: str | Path) -> tuple[tuple[int, int, str], ...]:
         return ()
     try:
         steps = json.loads(str(arrays["steps_json"]))
-        return tuple((int(s["first_frame"]), int(s["last_frame"]), str(s["text"]))
+        return tuple(TimelineStep(int(s["first_frame"]), int(s["last_frame"]), str(s["text"]))
                      for s in steps)
     except (ValueError, TypeError, KeyError) as err:
         raise UserError(f"field 'steps_json' is not a list of steps ({err})", path) from None

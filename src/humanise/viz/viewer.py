@@ -33,6 +33,7 @@ from humanise.body.types import BodyModel, LevelOfDetail
 from humanise.motion.types import Motion
 from humanise.scene.types import Scene
 from humanise.viz import colors as palette
+from humanise.viz.sources import TimelineStep, step_at
 
 if TYPE_CHECKING:
     import viser
@@ -86,16 +87,6 @@ class Track:
     @property
     def num_frames(self) -> int:
         return int(self.vertices.shape[0])
-
-
-@dataclasses.dataclass(frozen=True)
-class TimelineStep:
-    """One step of a multi-step motion (``humanise.model.steps``): frames
-    ``first_frame`` to ``last_frame`` (inclusive) do ``text``."""
-
-    first_frame: int
-    last_frame: int
-    text: str
 
 
 @dataclasses.dataclass(frozen=True)
@@ -261,12 +252,8 @@ class ViewerApp:
             self.frame_changed.emit()
 
     def step_at(self, frame: int) -> tuple[int, TimelineStep] | None:
-        """The (index, step) a frame belongs to (a shared first frame: the later step)."""
-        found = None
-        for number, step in enumerate(self.steps):
-            if step.first_frame <= frame <= step.last_frame:
-                found = (number, step)
-        return found
+        """The (index, step) a frame belongs to (``sources.step_at``)."""
+        return step_at(self.steps, frame)
 
     @property
     def num_frames(self) -> int:
