@@ -26,7 +26,7 @@ from humanise.motion.generators.reach import (
     hand_from_directions,
     hanging_arm,
     lean_to_reach,
-    reach,
+    one_hand_reaching,
     reach_seconds,
 )
 from humanise.motion.generators.rig import LegPlan, PosePlan
@@ -114,9 +114,7 @@ def plan_open(rig: Rig, style: StyleSampler, fps: float) -> tuple[PosePlan, dict
     on = ramp(times, pause, t_reach) * (1.0 - ramp(times, t_open, t_back))
     target = rest_hand + on[:, None] * (path - rest_hand)
     pole = np.broadcast_to([out * 0.5, 0.3, -1.0], (frames, 3))
-    arms = {hand_side: reach(rig, hand_side, chest_rot, chest_pos, target, pole)}
-    other = "left" if hand_side == "right" else "right"
-    arms[other] = hanging_arm(other, frames)
+    arms = one_hand_reaching(rig, hand_side, chest_rot, chest_pos, target, pole)
     plan = PosePlan(pelvis=pelvis, pelvis_rot=pelvis_rot, spine=spine, neck=neck, head=head,
                     arms=arms, legs=standing_feet(rig, frames, times, half_width, toe_out))
     info = {"anchor_frame": anchor, "hand": hand_side, "reach_s": round(reach_time, 4),

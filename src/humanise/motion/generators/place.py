@@ -22,7 +22,7 @@ from humanise.motion.generators.reach import (
     hand_from_directions,
     hanging_arm,
     lean_to_reach,
-    reach,
+    one_hand_reaching,
     reach_seconds,
 )
 from humanise.motion.generators.rig import PosePlan
@@ -85,9 +85,7 @@ def plan_place(rig: Rig, style: StyleSampler, fps: float) -> tuple[PosePlan, dic
     back = ramp(times, t_release, t_back)[:, None]
     target = (carry + down * (spot - carry)) * (1.0 - back) + rest * back
     pole = np.broadcast_to([out * 0.6, 0.2, -1.0], (frames, 3))
-    arms = {hand_side: reach(rig, hand_side, chest_rot, chest_pos, target, pole)}
-    other = "left" if hand_side == "right" else "right"
-    arms[other] = hanging_arm(other, frames)
+    arms = one_hand_reaching(rig, hand_side, chest_rot, chest_pos, target, pole)
     plan = PosePlan(pelvis=pelvis, pelvis_rot=pelvis_rot, spine=spine, neck=neck, head=head,
                     arms=arms, legs=standing_feet(rig, frames, times, half_width, toe_out))
     info = {"anchor_frame": anchor, "hand": hand_side, "reach_s": round(reach_time, 4),

@@ -94,6 +94,16 @@ def reach(rig: Rig, side: str, chest_rot: np.ndarray, chest_pos: np.ndarray,
     return upper, fore
 
 
+def one_hand_reaching(rig: Rig, side: str, chest_rot: np.ndarray, chest_pos: np.ndarray,
+                      hand: np.ndarray, pole: np.ndarray) -> dict[str, tuple[np.ndarray,
+                                                                            np.ndarray]]:
+    """Both arms of a one-handed action: ``side``'s hand on ``hand`` (``reach``), the
+    other arm hanging."""
+    other = "left" if side == "right" else "right"
+    return {side: reach(rig, side, chest_rot, chest_pos, hand, pole),
+            other: hanging_arm(other, len(hand))}
+
+
 def hand_from_directions(rig: Rig, side: str, chest_rot: np.ndarray, chest_pos: np.ndarray,
                          upper: np.ndarray, fore: np.ndarray) -> np.ndarray:
     """The hand contact point (world, ``[T, 3]``) of arm directions in the chest frame."""
