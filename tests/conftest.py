@@ -56,3 +56,17 @@ def tiny_run(tiny_dataset, tmp_path_factory) -> Path:
     assert main(["train", "--data", str(tiny_dataset), "--out", str(run), "--preset", "tiny",
                  "--no-progress", "--epochs", "8", "--max-steps", "40"]) == 0
     return run
+
+
+@pytest.fixture(scope="session")
+def continuing_run(tiny_dataset, tmp_path_factory) -> Path:
+    """A tiny object-grounded run that continues from a pose (``model.start_state``): the
+    start and multi-step tests of generation and evaluation."""
+    from humanise.cli.main import main
+
+    run = tmp_path_factory.mktemp("continuing") / "run"
+    assert main(["train", "--data", str(tiny_dataset), "--out", str(run), "--preset", "tiny",
+                 "--no-progress", "--set", "model.grounded=true", "--set",
+                 "model.grounding=objects", "--set", "model.start_state=true",
+                 "--max-steps", "8"]) == 0
+    return run

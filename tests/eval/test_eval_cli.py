@@ -177,17 +177,6 @@ def test_export_ships_a_run_in_half_precision(scored_run, tiny_dataset, tmp_path
                                Recognizer.load(scored_run).embed(clips), atol=0.05)
 
 
-@pytest.fixture(scope="module")
-def continuing_run(tiny_dataset, tmp_path_factory):
-    """A tiny object-grounded run that continues from a pose (multi-step cases)."""
-    run = tmp_path_factory.mktemp("continuing") / "run"
-    assert main(["train", "--data", str(tiny_dataset), "--out", str(run), "--preset", "tiny",
-                 "--no-progress", "--set", "model.grounded=true", "--set",
-                 "model.grounding=objects", "--set", "model.start_state=true",
-                 "--max-steps", "6"]) == 0
-    return run
-
-
 def test_a_multi_step_case_is_judged_step_by_step(continuing_run, scored_run, tmp_path):
     """Each step is a case of its own on its frames of the joined motion; the later step
     reports the pelvis step at its join, as the joined motion has it."""

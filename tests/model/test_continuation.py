@@ -26,18 +26,6 @@ from humanise.motion import load_motions
 from humanise.motion.io import save_motions
 from humanise.scene import procedural
 
-TINY = ["--preset", "tiny", "--no-progress"]
-CONTINUING = ["--set", "model.grounded=true", "--set", "model.grounding=objects",
-              "--set", "model.start_state=true"]
-
-
-@pytest.fixture(scope="module")
-def continuing_run(tiny_dataset, tmp_path_factory):
-    run = tmp_path_factory.mktemp("continuing") / "run"
-    assert main(["train", "--data", str(tiny_dataset), "--out", str(run), *TINY, *CONTINUING,
-                 "--max-steps", "8"]) == 0
-    return run
-
 
 @pytest.fixture(scope="module")
 def generator(continuing_run):
