@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import os
 import re
 
 import numpy as np
@@ -172,6 +173,25 @@ def test_a_plugged_in_action_synthesises_in_spawned_workers(tmp_path, monkeypatc
         assert clip.source["tiptoe"] is True
     finally:
         REGISTRY.pop("tiptoe_to", None)
+
+
+def test_a_plugin_may_import_the_registry_at_its_top(tmp_path):
+    """Plug-ins load on the registry's first use, not while it is imported: a plug-in that
+    imports ``register`` and ``names`` from it at its top works in a fresh process."""
+    import subprocess
+    import sys
+
+    site = tmp_path / "site"
+    _plugin(site)
+    module = site / "humanise_tiptoe.py"
+    module.write_text("from humanise.synth.actions import names, register  # noqa: F401\n"
+                      + module.read_text())
+    code = ("from humanise.synth.actions import names, spec; "
+            "print(names()[-1], spec('tiptoe_to').name)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**os.environ, "PYTHONPATH": str(site)}, check=False)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["tiptoe_to", "tiptoe_to"]
 
 
 @pytest.mark.parametrize(("target", "message"), [

@@ -13,11 +13,12 @@ every process (synthesis and evaluation workers are spawned, and import this reg
 afresh), publish it from an installed package as an entry point of the group
 ``humanise.actions``: an ``ActionSpec``, a list of them, or a callable returning either.
 Plug-ins come after the built-in actions, in name order; one may not take a built-in
-action's name.
+action's name. Plug-ins load on the registry's first use.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any
 
 from humanise.errors import UserError
@@ -33,12 +34,57 @@ from humanise.synth.actions.walk import WALK
 if TYPE_CHECKING:
     from humanise.motion.types import Motion
 
-REGISTRY: dict[str, ActionSpec] = {}
+class _Registry(dict[str, ActionSpec]):
+    """The actions by name. Installed plug-ins are loaded on the registry's first use, not
+    while this package is being imported, so a plug-in module may import names from it
+    (``register``, ``names``) at its top."""
+
+    _plugins_loaded = False
+
+    def _load_plugins_once(self) -> None:
+        if not self._plugins_loaded:
+            self._plugins_loaded = True  # first: a plug-in reading the registry ends here
+            load_plugins()
+
+    def __getitem__(self, name: Any) -> ActionSpec:
+        self._load_plugins_once()
+        return super().__getitem__(name)
+
+    def __contains__(self, name: object) -> bool:
+        self._load_plugins_once()
+        return super().__contains__(name)
+
+    def __iter__(self) -> Iterator[str]:
+        self._load_plugins_once()
+        return super().__iter__()
+
+    def __len__(self) -> int:
+        self._load_plugins_once()
+        return super().__len__()
+
+    def get(self, name: str, default: Any = None) -> Any:
+        self._load_plugins_once()
+        return super().get(name, default)
+
+    def keys(self) -> Any:
+        self._load_plugins_once()
+        return super().keys()
+
+    def values(self) -> Any:
+        self._load_plugins_once()
+        return super().values()
+
+    def items(self) -> Any:
+        self._load_plugins_once()
+        return super().items()
+
+
+REGISTRY = _Registry()
 
 
 def register(action: ActionSpec) -> None:
     """Add ``action`` after the others (a new name) or replace the spec of its name."""
-    REGISTRY[action.name] = action
+    dict.__setitem__(REGISTRY, action.name, action)
 
 
 # the first four are the seed paper's; the next four its App. C's (new ones go after)
@@ -47,7 +93,7 @@ for _spec in (WALK, SIT, STAND_UP, LIE_DOWN, JUMP_UP, TURN_TO, OPEN, PLACE):
 
 
 PLUGIN_GROUP = "humanise.actions"
-BUILT_IN = tuple(REGISTRY)
+BUILT_IN = tuple(dict.keys(REGISTRY))
 
 
 def load_plugins() -> list[str]:
@@ -76,9 +122,6 @@ def load_plugins() -> list[str]:
             register(action)
             added.append(action.name)
     return added
-
-
-load_plugins()
 
 
 def names() -> tuple[str, ...]:
