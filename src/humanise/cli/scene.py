@@ -65,6 +65,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="put the floor at z = 0 before writing")
     export.set_defaults(handler=run_export)
 
+    layouts = commands.add_parser(
+        "layouts", help="lay out a real room's furniture assets anew",
+        description="Write each layout of a room layouts file (a real room's shell with its "
+                    "furniture assets placed anew; format in humanise.scene.layouts, e.g. "
+                    "benchmarks/layouts/living_room.json) as OUT/<layout id>.npz, a folder "
+                    "`humanise synth --scenes` reads: rooms no model trained on.")
+    layouts.add_argument("path", type=Path, help="room layouts file (.json)")
+    layouts.add_argument("--assets", type=Path,
+                         help="folder of the shell and asset files (default: the layout "
+                              "file's folder), e.g. ../shared/realdata/living_room/assets")
+    layouts.add_argument("--split", choices=("train", "test"),
+                         help="only the layouts of this split (default: all)")
+    layouts.add_argument("--out", type=nonempty_path, required=True, help="output folder")
+    layouts.set_defaults(handler=run_layouts)
+
 
 def run_make(args: argparse.Namespace) -> int:
     from humanise.scene import procedural, save_scene
@@ -133,4 +148,21 @@ def run_export(args: argparse.Namespace) -> int:
     else:
         save_scene(scene, args.out)
         print(f"wrote {args.out}")
+    return 0
+
+
+def run_layouts(args: argparse.Namespace) -> int:
+    from humanise.scene import save_scene
+    from humanise.scene.layouts import load_layout, read_layouts
+
+    check_output_dir(args.out)
+    shell, layouts = read_layouts(args.path)
+    chosen = [layout for layout in layouts if args.split in (None, layout.split)]
+    assets = args.assets if args.assets is not None else args.path.parent
+    scenes = [load_layout(assets, shell, layout) for layout in chosen]  # all read, then written
+    args.out.mkdir(parents=True, exist_ok=True)
+    for layout, scene in zip(chosen, scenes, strict=True):
+        save_scene(scene, args.out / f"{layout.id}.npz")
+        print(f"wrote {args.out / (layout.id + '.npz')}: {layout.split}, {scene.num_points} "
+              f"points, {len(scene.objects)} objects")
     return 0
