@@ -16,7 +16,7 @@ PACKAGE = Path(humanise.__file__).parent
 LAYERS: list[set[str]] = [
     {"errors"}, {"io_utils", "cache", "version", "versioned", "extras"},
     {"geometry"}, {"body"}, {"scene", "motion"}, {"data", "export"}, {"synth"}, {"model"},
-    {"train", "eval"}, {"viz"}, {"demo"}, {"cli"}, {"__main__", ""},
+    {"train", "eval"}, {"inbetween"}, {"viz"}, {"demo"}, {"cli"}, {"__main__", ""},
 ]
 RANK = {layer: rank for rank, layers in enumerate(LAYERS) for layer in layers}
 

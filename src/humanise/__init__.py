@@ -11,6 +11,11 @@ only when a name is first used.
 
 - ``Generator``: a trained model (``Generator.from_checkpoint(run=None)``) that grounds a
   sentence in a scene and generates motions (``humanise.model.generator``);
+- ``Inbetweener``: the motion between a start body and an end body in a scene
+  (``Inbetweener.from_checkpoint(run=None).inbetween(scene, start, end, frames=, k=)``;
+  ``humanise.inbetween``, docs/inbetween.md);
+- ``StartState``: a body to start (or end) at, from frames of motions
+  (``StartState.from_motions(motions, frame)``; ``humanise.model.continuation``);
 - ``load_scene(spec)``: a scene from a path (ScanNet folder, .glb/.gltf, our .npz) or
   ``procedural:SEED`` (``humanise.scene.specs``);
 - ``load_motion(path, index=0)``, ``load_motions(path)``: motions from a file of ours
@@ -29,6 +34,8 @@ from humanise.version import __version__
 # name -> (module, attribute): resolved on first use, so `import humanise` stays light
 _PUBLIC = {
     "Generator": ("humanise.model.generator", "Generator"),
+    "Inbetweener": ("humanise.inbetween.inbetweener", "Inbetweener"),
+    "StartState": ("humanise.model.continuation", "StartState"),
     "load_scene": ("humanise.scene.specs", "load_scene_spec"),
     "load_motion": ("humanise.motion.io", "load_motion"),
     "load_motions": ("humanise.motion.io", "load_motions"),

@@ -43,6 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
         evaluate,
         export,
         generate,
+        inbetween,
         motion,
         pretrain,
         recognizer,
@@ -61,7 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-v", "--verbose", action="store_true", help="log debugging details")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in (body, scene, motion, synth, data, pretrain, train, recognizer, generate,
-                   evaluate, view, render, export, demo):
+                   inbetween, evaluate, view, render, export, demo):
         module.register(subparsers)
     return parser
 
