@@ -90,7 +90,8 @@ def test_the_api_and_the_evaluation_decode_the_same_motion(inbetween_run, tiny_d
     dataset = open_dataset(tiny_dataset)
     motion = next(r for r in dataset if r.sample_id == clip.sample_id).motion
     states = [StartState.from_motions([motion], frame) for frame in (first, first + 29)]
-    made = inbetweener.inbetween(bank.scene(clip.scene_id), *states, frames=30, mean=True)
+    made = inbetweener.inbetween(bank.scene(clip.scene_id), *states, frames=30, mean=True,
+                                 avoid=False)
     rest = clip.rest_joints[0]
     world = made.motions[0].trans + rest - truth.origin[0].numpy()
     c, s = math.cos(float(truth.yaw[0])), math.sin(float(truth.yaw[0]))

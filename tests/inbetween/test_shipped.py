@@ -1,6 +1,7 @@
 """The in-betweening nets shipped in the package: they load, are small, and their motion
 for a fixed request matches a recorded fingerprint (a code change that silently breaks
-them fails here). After replacing them on purpose: ``python tests/inbetween/test_shipped.py``."""
+them fails here). After replacing them on purpose:
+``PYTHONPATH=. python tests/inbetween/test_shipped.py``."""
 
 from __future__ import annotations
 

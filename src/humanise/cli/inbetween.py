@@ -24,7 +24,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "inbetween", help="generate the motion between a start body and an end body",
         description="Generate k motions of T frames in a scene from a start body to an end "
                     "body (position, heading and pose; each a frame of a motion file): "
-                    "RouteNet decodes the route, PoseNet the poses on it. The first frame "
+                    "RouteNet decodes the route, moved clear of the furniture, PoseNet the "
+                    "poses on it. The first frame "
                     "is the start and the last the end. A start or end that does not "
                     "stand in the scene (off its floor or inside its furniture) is "
                     "refused unless --anyway. OUT.npz is a K-sample motion file "
@@ -50,6 +51,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--mean", action="store_true",
                         help="the most likely motion (the mean latent codes) for every "
                              "sample instead of drawn ones")
+    parser.add_argument("--no-avoid", action="store_true",
+                        help="keep RouteNet's route as it is (by default each route is moved "
+                             "clear of the furniture before PoseNet decodes its poses)")
     parser.add_argument("--anyway", action="store_true",
                         help="generate even when the start or the end does not seem to stand "
                              "in the scene (refused otherwise)")
@@ -115,6 +119,7 @@ def run_inbetween(args: argparse.Namespace) -> int:
     scene = load_scene_spec(args.scene)
     result = inbetweener.inbetween(scene, start, end, frames=args.frames, k=args.k,
                                    seed=args.seed, mean=args.mean, check=not args.anyway,
+                                   avoid=not args.no_avoid,
                                    start_where=parse_start_spec(args.start)[0],
                                    end_where=parse_start_spec(args.end)[0])
     result.save(args.out)

@@ -99,11 +99,13 @@ class Inbetweener:
 
     def inbetween(self, scene: Scene, start: StartState, end: StartState, frames: int = 60,
                   k: int = 1, seed: int = 0, *, start_where: str | Path = "start",
-                  end_where: str | Path = "end", check: bool = True, mean: bool = False
-                  ) -> Inbetweening:
+                  end_where: str | Path = "end", check: bool = True, mean: bool = False,
+                  avoid: bool = True) -> Inbetweening:
         """``k`` motions of ``frames`` frames from ``start`` to ``end`` (each one body, or
         one per sample), codes drawn with ``seed`` (``mean``: the mean codes, the most
-        likely motion); ``*_where`` name the bodies in the one-line errors."""
+        likely motion); ``avoid``: each route moved clear of the furniture before its
+        poses are decoded (``humanise.inbetween.avoid``); ``*_where`` name the bodies in
+        the one-line errors."""
         if not MIN_FRAMES <= frames <= MAX_FRAMES:
             raise UserError(f"frames must be {MIN_FRAMES} to {MAX_FRAMES}, got {frames}")
         if k < 1:
@@ -130,12 +132,19 @@ class Inbetweener:
                               ends.heading[:, -1], ends.rotations[:, -1],
                               torch.as_tensor(grid), centre, frames)
             codes = self.net.codes(k, None if mean else torch.Generator().manual_seed(seed))
-            route, heading, poses = self.net.decode(request, *codes)
+            condition, local = self.net.encode_condition(request)
+            route, heading = self.net.route(request, condition, local, codes[0])
+        avoided: dict[str, float] = {}
+        if avoid:
+            route, heading, avoided = self._avoid(route, heading, raster, ends.origin, ends.yaw)
+        with torch.no_grad():
+            poses = self.net.poses(request, condition, local, route, heading, codes[1])
             world_pelvis, world_rotations = to_world(route, heading, poses, ends.origin,
                                                      ends.yaw)
             rotvec = matrix_to_axis_angle(world_rotations).numpy()
         trans = world_pelvis.numpy() - rest
         meta = {"frames": frames, "k": k, "seed": seed, "mean_codes": mean,
+                "avoid": avoided if avoid else False,
                 "scene_id": scene.scene_id,
                 "checkpoint": self.meta.get("dataset"), "kind": "inbetween"}
         motions = [Motion(fps=DEFAULT_FPS, trans=trans[i], global_orient=rotvec[i, :, 0],
@@ -144,6 +153,21 @@ class Inbetweener:
                           source={"inbetween": {"seed": seed, "sample": i}})
                    for i in range(k)]
         return Inbetweening(motions, meta)
+
+    @staticmethod
+    def _avoid(route: torch.Tensor, heading: torch.Tensor, raster: SceneRaster,
+               origin: torch.Tensor, yaw: torch.Tensor
+               ) -> tuple[torch.Tensor, torch.Tensor, dict[str, float]]:
+        """The start frame's routes moved clear of the furniture (in the world, where the
+        room's distance field is), and back."""
+        from humanise.inbetween.avoid import avoid
+        from humanise.inbetween.frames import rotation_z
+
+        turn = rotation_z(yaw)
+        world = route @ turn.transpose(-1, -2) + origin[:, None]
+        with torch.enable_grad():
+            moved, heading, report = avoid(world, heading, raster)
+        return (moved - origin[:, None]) @ turn, heading, report
 
     def check_in_scene(self, scene: Scene, state: StartState, where: str | Path) -> None:
         """``UserError`` when a body of ``state`` stands off the scene's floor or inside
