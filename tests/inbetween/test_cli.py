@@ -28,7 +28,7 @@ from tests.inbetween.standing_scenes import body_at, standing_room
 def inbetween_run(tiny_dataset, tmp_path_factory):
     run = tmp_path_factory.mktemp("inbetween") / "run"
     assert main(["train-inbetween", "--data", str(tiny_dataset), "--out", str(run),
-                 "--steps", "6", "--batch", "4", "--train-splits", "train", "test"]) == 0
+                 "--preset", "tiny", "--steps", "6", "--train-splits", "train", "test"]) == 0
     return run
 
 
@@ -45,12 +45,41 @@ def walk(tiny_dataset, tmp_path_factory):
 def test_training_writes_a_run_and_resumes_it(inbetween_run, tiny_dataset, capsys):
     meta = json.loads((inbetween_run / "model.json").read_text())
     assert meta["kind"] == "inbetween" and meta["config"]["train_splits"] == ["train", "test"]
+    # the tiny preset's sizes, its batch, and the step budget given on the command line
+    assert meta["config"]["model"]["hidden"] == 32 and meta["config"]["batch"] == 8
+    assert meta["config"]["steps"] == 6
     rows = [json.loads(line) for line in (inbetween_run / "metrics.jsonl").read_text()
             .splitlines()]
     assert rows[-1]["step"] == 6 and all(math.isfinite(r["loss"]) for r in rows)
     assert main(["train-inbetween", "--data", str(tiny_dataset), "--out", str(inbetween_run),
                  "--steps", "6"]) == 2
     assert "--resume" in capsys.readouterr().err
+    last = json.loads((inbetween_run / "last.json").read_text())
+    assert last["state"]["step"] == 6
+
+
+def test_a_resumed_run_continues_from_its_last_step(tiny_dataset, tmp_path):
+    run = tmp_path / "run"
+    assert main(["train-inbetween", "--data", str(tiny_dataset), "--out", str(run),
+                 "--preset", "tiny", "--steps", "4"]) == 0
+    config = json.loads((run / "config.json").read_text())
+    config["steps"] = 8  # as if the first call had been killed at step 4 of 8
+    (run / "config.json").write_text(json.dumps(config))
+    assert main(["train-inbetween", "--data", str(tiny_dataset), "--out", str(run),
+                 "--resume"]) == 0
+    rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
+    assert [r["step"] for r in rows][-1] == 8
+    assert json.loads((run / "last.json").read_text())["state"]["step"] == 8
+
+
+def test_the_presets_make_their_nets():
+    from humanise.inbetween.network import InbetweenNet
+    from humanise.inbetween.train import PRESETS
+
+    sizes = {name: sum(p.numel() for p in InbetweenNet(preset.model).parameters())
+             for name, preset in PRESETS.items()}
+    assert sizes["tiny"] < sizes["cpu"] < sizes["paper"]
+    assert 1.0e6 < sizes["cpu"] < 1.3e6  # the shipped nets: 1.15 M parameters
 
 
 def test_the_motion_begins_at_the_start_and_ends_at_the_end(inbetween_run, walk, tmp_path,

@@ -17,7 +17,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         scene_spec,
     )
     from humanise.inbetween.inbetweener import MAX_FRAMES, MIN_FRAMES
-    from humanise.inbetween.train import InbetweenTrainConfig
+    from humanise.inbetween.train import PRESETS, InbetweenTrainConfig
 
     defaults = InbetweenTrainConfig()
     parser = subparsers.add_parser(
@@ -69,12 +69,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "weights (fine-tuning).")
     train.add_argument("--data", type=nonempty_path, required=True, help="dataset folder")
     train.add_argument("--out", type=nonempty_path, required=True, help="run folder")
-    train.add_argument("--steps", type=int_range(1), default=defaults.steps,
-                       help=f"optimiser steps (default {defaults.steps})")
-    train.add_argument("--batch", type=int_range(1, 4096), default=defaults.batch,
-                       help=f"windows per step (default {defaults.batch})")
-    train.add_argument("--lr", type=finite_float(1e-7, 1.0), default=defaults.lr,
-                       help=f"learning rate (default {defaults.lr})")
+    train.add_argument("--preset", choices=sorted(PRESETS), default="cpu",
+                       help="sizes and budget: tiny (tests), cpu (the shipped nets; default), "
+                            "paper (wider and deeper, for a GPU)")
+    train.add_argument("--steps", type=int_range(1),
+                       help=f"optimiser steps (default: the preset's; cpu {defaults.steps})")
+    train.add_argument("--batch", type=int_range(1, 4096),
+                       help=f"windows per step (default: the preset's; cpu {defaults.batch})")
+    train.add_argument("--lr", type=finite_float(1e-7, 1.0),
+                       help=f"learning rate (default: the preset's; cpu {defaults.lr})")
     train.add_argument("--seed", type=int_range(0), default=defaults.seed)
     train.add_argument("--init", type=nonempty_path, metavar="RUN",
                        help="start from this run's weights")
@@ -129,11 +132,15 @@ def run_inbetween(args: argparse.Namespace) -> int:
 
 
 def run_train(args: argparse.Namespace) -> int:
-    from humanise.inbetween.train import InbetweenTrainConfig, train
+    import dataclasses
 
-    config = InbetweenTrainConfig(
-        steps=args.steps, batch=args.batch, lr=args.lr, seed=args.seed,
-        init=None if args.init is None else str(args.init),
+    from humanise.inbetween.train import PRESETS, train
+
+    preset = PRESETS[args.preset]
+    given = {name: getattr(args, name) for name in ("steps", "batch", "lr")
+             if getattr(args, name) is not None}
+    config = dataclasses.replace(
+        preset, **given, seed=args.seed, init=None if args.init is None else str(args.init),
         train_splits=tuple(args.train_splits), val_splits=tuple(args.val_splits))
     summary = train(args.data, args.out, config, resume=args.resume)
     print(json.dumps(vars(summary)))

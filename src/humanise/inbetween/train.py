@@ -73,6 +73,22 @@ class InbetweenTrainConfig:
         return cls(**kept, model=model)
 
 
+PRESETS: dict[str, InbetweenTrainConfig] = {
+    # the tests' size: seconds on a CPU
+    "tiny": InbetweenTrainConfig(steps=40, batch=8, val_every=20, model=InbetweenConfig(
+        hidden=32, layers=1, route_latent=4, pose_latent=8, scene_width=16, local_width=8)),
+    # these 2-core machines: the shipped nets (32 minutes)
+    "cpu": InbetweenTrainConfig(),
+    # wider and deeper, for a GPU (the main model's paper preset's scale)
+    "paper": InbetweenTrainConfig(steps=20000, batch=128, val_every=1000,
+                                  model=InbetweenConfig(hidden=256, layers=4, route_latent=32,
+                                                        pose_latent=64, scene_width=128,
+                                                        local_width=64)),
+}
+"""Named starting points for ``humanise train-inbetween --preset`` (as for the main model's
+presets); the command's ``--steps``, ``--batch`` and ``--lr`` change them."""
+
+
 def joints_of(pelvis: torch.Tensor, heading: torch.Tensor, rotations: torch.Tensor,
               rest_joints: torch.Tensor) -> torch.Tensor:
     """``[B, T, 22, 3]`` joints in the start frame of a route and its poses."""
