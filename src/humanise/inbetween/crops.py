@@ -8,7 +8,6 @@ set is judged on (one per clip, so the same cases for every model).
 
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -27,8 +26,6 @@ from humanise.inbetween.scene_grid import SceneRaster
 
 if TYPE_CHECKING:
     from humanise.scene.types import Scene
-
-log = logging.getLogger(__name__)
 
 MIN_FRAMES, MAX_FRAMES = 30, 90
 

@@ -18,7 +18,6 @@ another scene, say) is refused in one line.
 from __future__ import annotations
 
 import json
-import logging
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -37,8 +36,6 @@ from humanise.inbetween.train import KIND, InbetweenTrainConfig
 from humanise.model.continuation import StartState
 from humanise.motion.types import DEFAULT_FPS, Motion
 from humanise.scene.types import Scene
-
-log = logging.getLogger(__name__)
 
 MIN_FRAMES, MAX_FRAMES = 2, 600
 

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import logging
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,8 +39,6 @@ from humanise.inbetween.frames import rotation_z, wrap
 from humanise.inbetween.network import InbetweenConfig, InbetweenNet, Request
 from humanise.io_utils import write_text_atomic
 from humanise.train.optimizer_state import optimizer_tensors, restore_optimizer
-
-log = logging.getLogger(__name__)
 
 KIND = "inbetween"
 VAL_FRAMES = 60
