@@ -22,8 +22,9 @@ import json
 import logging
 import os
 import shutil
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from torch import Tensor
 
@@ -33,6 +34,8 @@ from humanise.io_utils import atomic_path, write_text_atomic
 from humanise.versioned import read_versioned, versioned
 
 log = logging.getLogger(__name__)
+
+C = TypeVar("C")
 
 FORMAT = "humanise.checkpoint"
 VERSION = 1
@@ -147,3 +150,21 @@ def _load(stem: Path, kind: str | None) -> tuple[dict[str, Tensor], dict[str, An
         return load_file(str(weights)), meta
     except (SafetensorError, OSError) as err:
         raise UserError(f"unreadable safetensors ({err})", weights) from None
+
+
+def resumable_config(out: Path, config: C, resume: bool, parse: Callable[[Any], C]) -> C:
+    """The config a run in ``out`` trains with: the run's own ``config.json`` (read by
+    ``parse``) when resuming, else ``config``; one line when there is nothing to resume or
+    a run is already there."""
+    config_file = out / "config.json"
+    if resume:
+        if not (out / "last.json").is_file():
+            raise UserError("nothing to resume: no last.json", out)
+        try:
+            return parse(json.loads(config_file.read_text()))
+        except (OSError, ValueError) as err:
+            raise UserError(f"cannot read the run's config ({err})", config_file) from None
+    if (out / "last.json").exists():
+        raise UserError("a run is already here: pass --resume to continue it, or choose "
+                        "another --out", out)
+    return config

@@ -19,16 +19,11 @@ def available() -> bool:
 def export(run: str | Path, out: str | Path = FOLDER) -> Path:
     """Write ``RUN/model.*`` into ``out`` with floating tensors in float16 (its JSON says
     so under ``shipped``); returns ``out``."""
-    from humanise.data.checkpoint import load, save
     from humanise.inbetween.train import KIND
+    from humanise.model.shipped import copy_checkpoint
 
-    out, source = Path(out), Path(run) / "model"
-    tensors, meta = load(source, kind=KIND)
-    tensors = {k: v.half() if v.is_floating_point() else v for k, v in tensors.items()}
-    meta = {k: v for k, v in meta.items() if k not in ("format", "version", "weights_crc32")}
-    meta["shipped"] = {"from": str(source), "dtype": "float16"}
-    save(out / "model", tensors, meta, keep_previous=False)
-    return out
+    copy_checkpoint(Path(run) / "model", Path(out) / "model", KIND)
+    return Path(out)
 
 
 def main() -> None:

@@ -65,8 +65,8 @@ class InbetweenTrainConfig:
         values = dict(values)
         model = InbetweenConfig.from_dict(values.pop("model", {}))
         names = {f.name for f in dataclasses.fields(cls)} - {"model"}
-        kept: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items()
-                if k in names}
+        kept: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v
+                                for k, v in values.items() if k in names}
         return cls(**kept, model=model)
 
 
@@ -229,15 +229,12 @@ def _meta(config: InbetweenTrainConfig, state: dict[str, Any], data: Path) -> di
 
 def _run_config(out: Path, config: InbetweenTrainConfig, resume: bool
                 ) -> InbetweenTrainConfig:
-    if resume:
-        if not (out / "last.json").is_file():
-            raise UserError("nothing to resume: no last.json", out)
-        try:
-            return InbetweenTrainConfig.from_dict(json.loads((out / "config.json").read_text()))
-        except (OSError, ValueError, TypeError) as err:
-            raise UserError(f"cannot read the run's config ({err})", out / "config.json") \
-                from None
-    if (out / "last.json").exists():
-        raise UserError("a run is already here: pass --resume to continue it, or choose "
-                        "another --out", out)
-    return config
+    return checkpoint.resumable_config(out, config, resume, _parse_config)
+
+
+def _parse_config(values: Any) -> InbetweenTrainConfig:
+    """A run's ``config.json``; a field of the wrong kind is a ``ValueError``."""
+    try:
+        return InbetweenTrainConfig.from_dict(values)
+    except TypeError as err:
+        raise ValueError(err) from None

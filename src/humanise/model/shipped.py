@@ -69,18 +69,23 @@ def export(run: str | Path, recognizer: str | Path, out: str | Path = FOLDER,
     """Write a run's best weights (``RUN/model.*``) and a recogniser (``DIR/recognizer.*``)
     into ``out`` as the shipped checkpoint, floating tensors cast to float16 when ``half``
     (the JSONs say so under ``shipped``); returns ``out``."""
+    out = Path(out)
+    copy_checkpoint(Path(run) / "model", out / "model", "model", half)
+    copy_checkpoint(Path(recognizer) / "recognizer", out / "recognizer", "recognizer", half)
+    return out
+
+
+def copy_checkpoint(source: Path, target: Path, kind: str, half: bool = True) -> None:
+    """The checkpoint ``source`` written as ``target`` to ship: floating tensors in float16
+    when ``half``, its JSON saying where it came from under ``shipped``."""
     from humanise.data.checkpoint import load, save
 
-    out = Path(out)
-    for source, stem, kind in ((Path(run), "model", "model"),
-                               (Path(recognizer), "recognizer", "recognizer")):
-        tensors, meta = load(source / stem, kind=kind)
-        if half:
-            tensors = {k: v.half() if v.is_floating_point() else v for k, v in tensors.items()}
-        meta = {k: v for k, v in meta.items() if k not in ("format", "version", "weights_crc32")}
-        meta["shipped"] = {"from": str(source / stem), "dtype": "float16" if half else "as saved"}
-        save(out / stem, tensors, meta, keep_previous=False)
-    return out
+    tensors, meta = load(source, kind=kind)
+    if half:
+        tensors = {k: v.half() if v.is_floating_point() else v for k, v in tensors.items()}
+    meta = {k: v for k, v in meta.items() if k not in ("format", "version", "weights_crc32")}
+    meta["shipped"] = {"from": str(source), "dtype": "float16" if half else "as saved"}
+    save(target, tensors, meta, keep_previous=False)
 
 
 def main() -> None:

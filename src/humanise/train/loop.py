@@ -147,18 +147,7 @@ def train(data: Path, out: Path, config: TrainConfig, *, resume: bool = False,
 
 def _run_config(out: Path, config: TrainConfig, resume: bool) -> TrainConfig:
     """The config to train with: the run's own when resuming."""
-    config_file = out / "config.json"
-    if resume:
-        if not (out / "last.json").is_file():
-            raise UserError("nothing to resume: no last.json", out)
-        try:
-            return TrainConfig.from_json(json.loads(config_file.read_text()))
-        except (OSError, ValueError) as err:
-            raise UserError(f"cannot read the run's config ({err})", config_file) from None
-    if (out / "last.json").exists():
-        raise UserError("a run is already here: pass --resume to continue it, or choose "
-                        "another --out", out)
-    return config
+    return checkpoint.resumable_config(out, config, resume, TrainConfig.from_json)
 
 
 def _epoch(run: _Run, steps: TrainingSteps, started: float) -> None:
