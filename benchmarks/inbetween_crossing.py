@@ -17,6 +17,8 @@ import numpy as np
 
 
 def main() -> None:
+    from scipy.spatial import cKDTree
+
     from humanise.data.dataset import open_dataset
     from humanise.data.report import sample_quality
     from humanise.eval.runner import FRAME_STEP, foot_skating_ratio
@@ -24,7 +26,7 @@ def main() -> None:
     from humanise.inbetween.evaluate import _pose
     from humanise.model.continuation import StartState
     from humanise.scene.floor_map import FloorMap
-    from humanise.scene.normalise import floor_height
+    from humanise.scene.normalise import FLOOR, floor_height
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--data", required=True)
@@ -40,6 +42,7 @@ def main() -> None:
     inbetweener = Inbetweener.from_checkpoint(args.checkpoint)
     walks = [i for i, m in enumerate(meta) if m.action == "walk"]
     rows: dict[str, list[dict[str, float]]] = {"avoid": [], "no_avoid": []}
+    measured: dict[str, tuple] = {}
     started = time.perf_counter()
     for _ in range(args.requests):
         first = dataset[int(rng.choice(walks))]
@@ -49,14 +52,17 @@ def main() -> None:
         scene = dataset.scene(first.scene_id)
         start = StartState.from_motions([first.motion], 0)
         end = StartState.from_motions([last.motion], -1)
-        floor = FloorMap.from_scene(scene)
-        floor_z = floor_height(scene)
+        if first.scene_id not in measured:  # once a room, not once a request
+            measured[first.scene_id] = (cKDTree(scene.points[scene.semantic_ids != FLOOR]
+                                                .astype(np.float64)),
+                                        FloorMap.from_scene(scene), floor_height(scene))
+        tree, floor, floor_z = measured[first.scene_id]
         for name, avoid in (("avoid", True), ("no_avoid", False)):
             motion = inbetweener.inbetween(scene, start, end, frames=args.frames, seed=1,
                                            avoid=avoid, check=False).motions[0]
             joints, vertices = _pose(inbetweener.body, motion)
             quality = sample_quality(motion, last.target_object_id, args.frames - 1, floor_z,
-                                     scene, inbetweener.body, None, vertices, FRAME_STEP,
+                                     scene, inbetweener.body, tree, vertices, FRAME_STEP,
                                      floor)
             rows[name].append({
                 "nontarget_penetration_rate": quality["nontarget_penetration_rate"],

@@ -23,6 +23,7 @@ from scipy import ndimage
 from torch import Tensor
 
 from humanise.inbetween.frames import window, wrap
+from humanise.inbetween.network import sample_map
 from humanise.inbetween.scene_grid import RASTER_M, SceneRaster
 
 CLEARANCE_M = 0.3
@@ -55,14 +56,10 @@ def obstacle_fields(raster: SceneRaster, free: np.ndarray) -> tuple[Tensor, Tens
 
 
 def _lookup(field: Tensor, origin: np.ndarray, xy: Tensor) -> Tensor:
-    """Bilinear ``field`` at world ``xy [..., 2]`` (the raster's first axis is x)."""
-    size = torch.tensor(field.shape, dtype=xy.dtype)
-    cell = (xy - torch.as_tensor(origin, dtype=xy.dtype)) / RASTER_M - 0.5
-    normalised = 2 * (cell + 0.5) / size - 1  # align_corners=False
-    where = torch.stack([normalised[..., 1], normalised[..., 0]], -1)
-    flat = where.reshape(1, -1, 1, 2)
-    values = F.grid_sample(field[None, None], flat, padding_mode="border",
-                           align_corners=False)
+    """Bilinear ``field`` (a raster whose first axis is x) at world ``xy [..., 2]``."""
+    extent = torch.tensor(field.shape, dtype=xy.dtype) * RASTER_M
+    where = 2 * (xy - torch.as_tensor(origin, dtype=xy.dtype)) / extent - 1
+    values = sample_map(field[None, None], where.reshape(1, -1, 2), padding="border")
     return values.reshape(xy.shape[:-1])
 
 

@@ -22,7 +22,7 @@ from humanise.errors import UserError
 from humanise.geometry.rotations import axis_angle_to_matrix
 from humanise.inbetween.frames import rotation_z, split_root
 from humanise.inbetween.network import Request
-from humanise.inbetween.scene_grid import SceneRaster
+from humanise.inbetween.scene_grid import CHANNELS, GRID, SceneRaster
 
 if TYPE_CHECKING:
     from humanise.scene.types import Scene
@@ -69,22 +69,25 @@ class ClipBank:
         self.clips = clips
         self.rasters = rasters
         self.dataset = dataset
-        self._trees: dict[str, Any] = {}
+        self._measured: dict[str, tuple[Any, Any]] = {}
 
     def scene(self, scene_id: str) -> Scene:
         return self.dataset.scene(scene_id)
 
-    def tree(self, scene_id: str) -> Any:
-        """A k-d tree of the scene's points off the floor (what the measures collide with)."""
+    def measured(self, scene_id: str) -> tuple[Any, Any]:
+        """What the plausibility measures read of a room, built once: a k-d tree of its
+        points off the floor and its floor map."""
         from scipy.spatial import cKDTree
 
+        from humanise.scene.floor_map import FloorMap
         from humanise.scene.normalise import FLOOR
 
-        if scene_id not in self._trees:
+        if scene_id not in self._measured:
             scene = self.scene(scene_id)
-            self._trees[scene_id] = cKDTree(
-                scene.points[scene.semantic_ids != FLOOR].astype(np.float64))
-        return self._trees[scene_id]
+            self._measured[scene_id] = (
+                cKDTree(scene.points[scene.semantic_ids != FLOOR].astype(np.float64)),
+                FloorMap.from_scene(scene))
+        return self._measured[scene_id]
 
     @classmethod
     def open(cls, root: str | Path, splits: tuple[str, ...] | None = None,
@@ -151,25 +154,27 @@ class ClipBank:
                                 dtype=torch.float32)
         truth = to_start_frame(pelvis, axis_angle_to_matrix(rotvec), floor,
                                torch.as_tensor(np.stack([c.rest_joints for c in clips])))
-        grids = np.stack([self.grid(c.scene_id, truth.origin[b].numpy(),
-                                    float(truth.yaw[b]), truth.pelvis[b, -1].numpy())
-                          for b, c in enumerate(clips)])
-        start = truth.pelvis[:, 0]
-        request = Request(start, truth.rotations[:, 0], truth.pelvis[:, -1],
-                          truth.heading[:, -1], truth.rotations[:, -1],
-                          torch.as_tensor(grids), grid_centre(start, truth.pelvis[:, -1]),
-                          frames)
-        return request, truth
-
-    def grid(self, scene_id: str, origin: np.ndarray, yaw: float, end: np.ndarray
-             ) -> np.ndarray:
-        centre = grid_centre(torch.zeros(1, 3), torch.as_tensor(end[None])).numpy()
-        return self.rasters[scene_id].grids(origin[None, :2], np.array([yaw]), centre)[0]
+        centre = grid_centre(truth.pelvis[:, 0], truth.pelvis[:, -1]).numpy()
+        origin, yaw = truth.origin[:, :2].numpy(), truth.yaw.numpy()
+        grids = np.empty((len(clips), CHANNELS, GRID, GRID), np.float32)
+        for scene_id in {c.scene_id for c in clips}:  # one lookup per room
+            rows = [b for b, c in enumerate(clips) if c.scene_id == scene_id]
+            grids[rows] = self.rasters[scene_id].grids(origin[rows], yaw[rows], centre[rows])
+        return request_of(truth, grids, frames), truth
 
 
 def grid_centre(start: Tensor, end: Tensor) -> Tensor:
     """Where the height map is centred: halfway from the start pelvis to the end's."""
     return (start[..., :2] + end[..., :2]) / 2
+
+
+def request_of(ends: Truth, grids: np.ndarray, frames: int) -> Request:
+    """The request for the motion from the first to the last frame of ``ends`` (a crop's
+    truth, or the two given bodies), ``grids`` its height maps (``grid_centre``)."""
+    start, end = ends.pelvis[:, 0], ends.pelvis[:, -1]
+    return Request(start, ends.rotations[:, 0], end, ends.heading[:, -1],
+                   ends.rotations[:, -1], torch.as_tensor(grids), grid_centre(start, end),
+                   frames)
 
 
 def to_start_frame(pelvis: Float[Tensor, "B T 3"], rotations: Float[Tensor, "B T 22 3 3"],

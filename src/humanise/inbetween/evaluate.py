@@ -48,7 +48,6 @@ def evaluate(net: InbetweenNet, bank: ClipBank, frames: int = 60, seed: int = 0,
     from humanise import body
     from humanise.data.report import sample_quality
     from humanise.eval.runner import FRAME_STEP, foot_skating_ratio
-    from humanise.scene.floor_map import FloorMap
 
     model = body.load("anny")
     items = bank.fixed(frames, seed)[:limit]
@@ -84,9 +83,9 @@ def evaluate(net: InbetweenNet, bank: ClipBank, frames: int = 60, seed: int = 0,
             if plausibility:
                 scene = bank.scene(clip.scene_id)
                 floor_z = bank.rasters[clip.scene_id].floor_z
+                tree, floor_map = bank.measured(clip.scene_id)
                 quality = sample_quality(made, clip.target_id, frames - 1, floor_z, scene,
-                                         model, bank.tree(clip.scene_id), made_out[1],
-                                         FRAME_STEP, FloorMap.from_scene(scene))
+                                         model, tree, made_out[1], FRAME_STEP, floor_map)
                 row["nontarget_penetration_rate"] = quality["nontarget_penetration_rate"]
                 row["outside_room_rate"] = quality["outside_room_rate"]
                 row["foot_skating_ratio"] = foot_skating_ratio(made_out[0][None], floor_z)

@@ -28,8 +28,8 @@ import torch
 from humanise.data import checkpoint
 from humanise.errors import UserError
 from humanise.geometry.rotations import matrix_to_axis_angle
-from humanise.inbetween.crops import grid_centre, to_start_frame, to_world
-from humanise.inbetween.network import InbetweenConfig, InbetweenNet, Request
+from humanise.inbetween.crops import grid_centre, request_of, to_start_frame, to_world
+from humanise.inbetween.network import InbetweenConfig, InbetweenNet
 from humanise.inbetween.scene_grid import SceneRaster
 from humanise.inbetween.standing import StandingPlace
 from humanise.inbetween.train import KIND, InbetweenTrainConfig
@@ -125,17 +125,17 @@ class Inbetweener:
                                   torch.zeros(k, 22, 3))
             centre = grid_centre(ends.pelvis[:, 0], ends.pelvis[:, -1])
             grid = raster.grids(ends.origin[:, :2].numpy(), ends.yaw.numpy(), centre.numpy())
-            request = Request(ends.pelvis[:, 0], ends.rotations[:, 0], ends.pelvis[:, -1],
-                              ends.heading[:, -1], ends.rotations[:, -1],
-                              torch.as_tensor(grid), centre, frames)
+            request = request_of(ends, grid, frames)
             codes = self.net.codes(k, None if mean else torch.Generator().manual_seed(seed))
             condition, local = self.net.encode_condition(request)
-            route, heading = self.net.route(request, condition, local, codes[0])
+            route, heading = self.net.route(self.net.route_inputs(request, condition, local),
+                                            codes[0])
         avoided: dict[str, float] = {}
         if avoid:
             route, heading, avoided = self._avoid(route, heading, raster, ends.origin, ends.yaw)
         with torch.no_grad():
-            poses = self.net.poses(request, condition, local, route, heading, codes[1])
+            poses = self.net.poses(
+                self.net.pose_inputs(request, condition, local, route, heading), codes[1])
             world_pelvis, world_rotations = to_world(route, heading, poses, ends.origin,
                                                      ends.yaw)
             rotvec = matrix_to_axis_angle(world_rotations).numpy()

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import torch
 import torch.nn.functional as F
@@ -72,6 +72,22 @@ class Request:
     frames: int
 
 
+class RouteInputs(NamedTuple):
+    features: Tensor
+    """``[B, T, F]`` per frame: phase, the straight line and even turn, the map under the
+    line, the condition."""
+    line: Tensor
+    turn: Tensor
+
+
+class PoseInputs(NamedTuple):
+    features: Tensor
+    """``[B, T, F]`` per frame: phase, the route, its velocity, the map under it, the slerp
+    (6D), the condition."""
+    between: Tensor
+    """``[B, T, 22, 3, 3]`` the slerp from the start pose to the end pose."""
+
+
 class SceneEncoder(nn.Module):
     """Height map -> a local feature map (16 x 16 cells of 0.4 m) and a global code."""
 
@@ -91,14 +107,20 @@ class SceneEncoder(nn.Module):
         return local, self.out(self.deeper(local).flatten(1))
 
 
+def sample_map(maps: Float[Tensor, "B C X Y"], where: Float[Tensor, "B N 2"],
+               padding: str = "zeros") -> Float[Tensor, "B N C"]:
+    """Bilinear values of maps whose first axis is x at positions ``where`` (x, y scaled to
+    [-1, 1] over the map); grid_sample reads its "x" along the last axis, so the two swap."""
+    swapped = torch.stack([where[..., 1], where[..., 0]], -1)[:, :, None]
+    values = F.grid_sample(maps, swapped, padding_mode=padding, align_corners=False)
+    return values[..., 0].transpose(1, 2)
+
+
 def sample_local(local: Float[Tensor, "B C H W"], centre: Float[Tensor, "B 2"],
                  xy: Float[Tensor, "B T 2"]) -> Float[Tensor, "B T C"]:
     """The feature map under start-frame positions ``xy`` (bilinear; zeros outside)."""
     half = GRID * CELL_M / 2
-    rel = (xy - centre[:, None]) / half  # [-1, 1] over the grid
-    # the grid's first axis is x (grid_sample's "y"), its second y (grid_sample's "x")
-    where = torch.stack([rel[..., 1], rel[..., 0]], -1)[:, :, None]
-    return F.grid_sample(local, where, align_corners=False)[..., 0].transpose(1, 2)
+    return sample_map(local, (xy - centre[:, None]) / half)
 
 
 class _Sequence(nn.Module):
@@ -157,9 +179,9 @@ class InbetweenNet(nn.Module):
         """(pelvis [B, T, 3], heading [B, T], rotations [B, T, 22, 3, 3]) for the codes:
         RouteNet's route, then PoseNet's poses on it."""
         condition, local = self.encode_condition(request)
-        pelvis, heading = self.route(request, condition, local, route_code)
-        return pelvis, heading, self.poses(request, condition, local, pelvis, heading,
-                                           pose_code)
+        pelvis, heading = self.route(self.route_inputs(request, condition, local), route_code)
+        on_route = self.pose_inputs(request, condition, local, pelvis, heading)
+        return pelvis, heading, self.poses(on_route, pose_code)
 
     def codes(self, batch: int, generator: torch.Generator | None = None
               ) -> tuple[Tensor, Tensor]:
@@ -182,9 +204,9 @@ class InbetweenNet(nn.Module):
         return self.condition(torch.cat([start, end, scene], -1)), local
 
     # ----------------------------------------------------------------- route
-    def _route_inputs(self, request: Request, condition: Tensor, local: Tensor
-                      ) -> tuple[Tensor, Tensor, Tensor]:
-        """(per-frame inputs, the straight line's pelvis, the even turn's heading)."""
+    def route_inputs(self, request: Request, condition: Tensor, local: Tensor
+                     ) -> RouteInputs:
+        """RouteNet's per-frame inputs (its posterior's too), computed once a request."""
         frames, batch = request.frames, len(condition)
         share = torch.linspace(0.0, 1.0, frames, device=condition.device)
         line = (request.start_pelvis[:, None]
@@ -193,26 +215,27 @@ class InbetweenNet(nn.Module):
         base = torch.cat([line, torch.cos(turn)[..., None], torch.sin(turn)[..., None]], -1)
         phase = phase_features(frames, condition.device).expand(batch, -1, -1)
         under = sample_local(local, request.grid_centre, line[..., :2])
-        inputs = torch.cat([phase, base, under, condition[:, None].expand(-1, frames, -1)], -1)
-        return inputs, line, turn
+        features = torch.cat([phase, base, under,
+                              condition[:, None].expand(-1, frames, -1)], -1)
+        return RouteInputs(features, line, turn)
 
-    def route(self, request: Request, condition: Tensor, local: Tensor,
-              code: Tensor) -> tuple[Float[Tensor, "B T 3"], Float[Tensor, "B T"]]:
+    def route(self, given: RouteInputs, code: Tensor
+              ) -> tuple[Float[Tensor, "B T 3"], Float[Tensor, "B T"]]:
         """(pelvis, heading) per frame for latent ``code``."""
-        inputs, line, turn = self._route_inputs(request, condition, local)
+        frames = given.features.shape[1]
         residual = self.route_net(torch.cat(
-            [inputs, code[:, None].expand(-1, request.frames, -1)], -1))
-        residual = residual * window(request.frames, condition.device)[None, :, None]
-        return line + residual[..., :3], turn + residual[..., 3]
+            [given.features, code[:, None].expand(-1, frames, -1)], -1))
+        residual = residual * window(frames, code.device)[None, :, None]
+        return given.line + residual[..., :3], given.turn + residual[..., 3]
 
-    def route_code(self, request: Request, condition: Tensor, local: Tensor,
-                   pelvis: Tensor, yaw: Tensor) -> tuple[Tensor, Tensor]:
-        inputs, _, _ = self._route_inputs(request, condition, local)
-        return self.route_posterior(torch.cat([inputs, _route(pelvis, yaw)], -1))
+    def route_code(self, given: RouteInputs, pelvis: Tensor, yaw: Tensor
+                   ) -> tuple[Tensor, Tensor]:
+        return self.route_posterior(torch.cat([given.features, _route(pelvis, yaw)], -1))
 
     # ----------------------------------------------------------------- poses
-    def _pose_inputs(self, request: Request, condition: Tensor, local: Tensor,
-                     pelvis: Tensor, yaw: Tensor) -> tuple[Tensor, Tensor]:
+    def pose_inputs(self, request: Request, condition: Tensor, local: Tensor,
+                    pelvis: Tensor, yaw: Tensor) -> PoseInputs:
+        """PoseNet's per-frame inputs on a route (its posterior's too)."""
         frames, batch = request.frames, len(condition)
         share = torch.linspace(0.0, 1.0, frames, device=condition.device)
         between = slerp(request.start_rotations[:, None].expand(-1, frames, -1, -1, -1),
@@ -223,25 +246,21 @@ class InbetweenNet(nn.Module):
                              request.end_rotations[:, None]], 1)[:, :frames]
         phase = phase_features(frames, condition.device).expand(batch, -1, -1)
         under = sample_local(local, request.grid_centre, pelvis[..., :2])
-        inputs = torch.cat([phase, _route(pelvis, yaw), _velocity(pelvis, yaw), under,
-                            _six(between),
-                            condition[:, None].expand(-1, frames, -1)], -1)
-        return inputs, between
+        features = torch.cat([phase, _route(pelvis, yaw), _velocity(pelvis, yaw), under,
+                              _six(between), condition[:, None].expand(-1, frames, -1)], -1)
+        return PoseInputs(features, between)
 
-    def poses(self, request: Request, condition: Tensor, local: Tensor, pelvis: Tensor,
-              yaw: Tensor, code: Tensor) -> Float[Tensor, "B T 22 3 3"]:
+    def poses(self, given: PoseInputs, code: Tensor) -> Float[Tensor, "B T 22 3 3"]:
         """Root (heading taken out) and body rotations per frame on the route."""
-        inputs, between = self._pose_inputs(request, condition, local, pelvis, yaw)
+        frames = given.features.shape[1]
         residual = self.pose_net(torch.cat(
-            [inputs, code[:, None].expand(-1, request.frames, -1)], -1))
-        scale = window(request.frames, condition.device)[None, :, None, None]
+            [given.features, code[:, None].expand(-1, frames, -1)], -1))
+        scale = window(frames, code.device)[None, :, None, None]
         turn = residual.unflatten(-1, (NUM_ROTATIONS, 3)) * scale
-        return between @ axis_angle_to_matrix(turn)
+        return given.between @ axis_angle_to_matrix(turn)
 
-    def pose_code(self, request: Request, condition: Tensor, local: Tensor, pelvis: Tensor,
-                  yaw: Tensor, rotations: Tensor) -> tuple[Tensor, Tensor]:
-        inputs, _ = self._pose_inputs(request, condition, local, pelvis, yaw)
-        return self.pose_posterior(torch.cat([inputs, _six(rotations)], -1))
+    def pose_code(self, given: PoseInputs, rotations: Tensor) -> tuple[Tensor, Tensor]:
+        return self.pose_posterior(torch.cat([given.features, _six(rotations)], -1))
 
 
 def _six(rotations: Tensor) -> Tensor:

@@ -102,16 +102,17 @@ def losses(net: InbetweenNet, request: Request, truth: Truth, kl_weight: float,
            sample: bool = True) -> dict[str, torch.Tensor]:
     """The training terms (posterior codes; their means when ``sample`` is off)."""
     condition, local = net.encode_condition(request)
-    route_mean, route_log_var = net.route_code(request, condition, local, truth.pelvis,
-                                               truth.heading)
-    pose_mean, pose_log_var = net.pose_code(request, condition, local, truth.pelvis,
-                                            truth.heading, truth.rotations)
+    # each net's inputs once: its posterior reads the same per-frame features
+    route_inputs = net.route_inputs(request, condition, local)
+    pose_inputs = net.pose_inputs(request, condition, local, truth.pelvis, truth.heading)
+    route_mean, route_log_var = net.route_code(route_inputs, truth.pelvis, truth.heading)
+    pose_mean, pose_log_var = net.pose_code(pose_inputs, truth.rotations)
     route_z, pose_z = route_mean, pose_mean
     if sample:
         route_z = route_mean + torch.randn_like(route_mean) * (0.5 * route_log_var).exp()
         pose_z = pose_mean + torch.randn_like(pose_mean) * (0.5 * pose_log_var).exp()
-    pelvis, heading = net.route(request, condition, local, route_z)
-    rotations = net.poses(request, condition, local, truth.pelvis, truth.heading, pose_z)
+    pelvis, heading = net.route(route_inputs, route_z)
+    rotations = net.poses(pose_inputs, pose_z)
     joints = joints_of(truth.pelvis, truth.heading, rotations, truth.rest_joints)
     true_joints = joints_of(truth.pelvis, truth.heading, truth.rotations, truth.rest_joints)
     terms = {
