@@ -27,7 +27,7 @@ from humanise.inbetween.scene_grid import CHANNELS, GRID, SceneRaster
 if TYPE_CHECKING:
     from humanise.scene.types import Scene
 
-MIN_FRAMES, MAX_FRAMES = 30, 90
+MIN_WINDOW, MAX_WINDOW = 30, 90  # frames of a training window
 
 
 @dataclass
@@ -128,7 +128,7 @@ class ClipBank:
               ) -> tuple[Request, Truth]:
         """``size`` random windows of ``frames`` (default: drawn from 30 to 90) frames."""
         if frames is None:
-            frames = int(rng.integers(MIN_FRAMES, MAX_FRAMES + 1))
+            frames = int(rng.integers(MIN_WINDOW, MAX_WINDOW + 1))
         long_enough = [i for i, c in enumerate(self.clips) if c.num_frames >= frames]
         if not long_enough:
             frames = min(c.num_frames for c in self.clips)

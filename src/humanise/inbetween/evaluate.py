@@ -31,7 +31,6 @@ from humanise.inbetween.frames import heading
 from humanise.inbetween.network import InbetweenNet
 from humanise.motion.types import DEFAULT_FPS, Motion
 
-COLUMNS = ("translation_cm", "orientation_deg", "pose_deg", "mpjpe_mm", "mpvpe_mm")
 BATCH = 32
 
 

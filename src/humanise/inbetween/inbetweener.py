@@ -29,7 +29,7 @@ from humanise.data import checkpoint
 from humanise.errors import UserError
 from humanise.geometry.rotations import matrix_to_axis_angle
 from humanise.inbetween.crops import grid_centre, request_of, to_start_frame, to_world
-from humanise.inbetween.network import InbetweenConfig, InbetweenNet
+from humanise.inbetween.network import InbetweenNet
 from humanise.inbetween.scene_grid import SceneRaster
 from humanise.inbetween.standing import StandingPlace
 from humanise.inbetween.train import KIND, InbetweenTrainConfig
@@ -89,10 +89,6 @@ class Inbetweener:
                             f"{len(unexpected)} unexpected tensors)",
                             stem.with_suffix(".safetensors"))
         return cls(net.to(device), meta, device=device)
-
-    @property
-    def config(self) -> InbetweenConfig:
-        return self.net.config
 
     def inbetween(self, scene: Scene, start: StartState, end: StartState, frames: int = 60,
                   k: int = 1, seed: int = 0, *, start_where: str | Path = "start",
