@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from humanise.body.skeleton import joint_index
+from humanise.model.objects import STRUCTURE
 from humanise.scene.floor_map import FloorMap
 from humanise.scene.labels import is_wall
 from humanise.scene.normalise import FLOOR, floor_height
@@ -95,7 +96,7 @@ class StandingPlace:
     def _name_at(self, point: np.ndarray) -> str:
         """The furniture whose footprint holds ``point`` (the smallest), for the message."""
         holding = [o for o in self.scene.objects
-                   if o.nyu40 not in (1, 2, 22) and _in_footprint(o, point)]
+                   if o.nyu40 not in STRUCTURE and _in_footprint(o, point)]
         if not holding:
             return "furniture"
         obj = min(holding, key=lambda o: o.size[0] * o.size[1])
