@@ -58,6 +58,10 @@ def test_ground_truth_succeeds_and_a_moved_copy_fails(data_cases, bodies):
         if case.action != "walk":  # resting on the target: touching it (5 cm tolerance)
             assert goal <= 0.05, (case.case_id, goal)
         assert not _judge(case, bodies, (0.0, 0.0, 0.6))[0]  # floating above it
+        if case.action == "walk":  # standing in the middle of it: not beside it
+            _, joints = bodies.markers_and_joints([case.truth])
+            into = case.target.center[:2] - joints[0, case.anchor_frame, 0, :2]
+            assert not _judge(case, bodies, (*into, 0.0))[0]
         far_ok, far_goal = _judge(case, bodies, (20.0, 0.0, 0.0))  # 20 m away
         assert not far_ok
         extent = np.linalg.norm(case.target.size) / 2 + 1.0  # the object's and the body's
@@ -233,3 +237,22 @@ def test_the_living_room_step_cases_pair_every_step_with_itself_alone(realdata):
     assert {(c.text, c.action, c.target.id) for c in steps} == alone
     assert all(spec(c.action).usable(c.target) for c in cases)
     assert all(c.seed(0) == steps[0].seed(0) for c in steps[:2])  # one draw per instruction
+
+
+@pytest.mark.parametrize("past_edge, outside", [(-0.3, False), (0.0, False), (0.03, False),
+                                                 (0.06, True), (0.4, True)])
+def test_a_body_beside_its_target_keeps_its_pelvis_out_of_the_footprint(past_edge, outside):
+    """The pelvis ``past_edge`` metres in front of a table (negative: inside it); 5 cm
+    out is the least (``CLEAR_OF_FOOTPRINT``)."""
+    from humanise.scene.rooms import furniture as kit
+    from humanise.synth.actions.success import Judged, SuccessScene
+    from tests.synth.scenes import room
+
+    scene = room([(kit.table(np.random.default_rng(0)), (0.0, 1.0), 0.0)])
+    table = scene.objects[-1]
+    judge = SuccessScene(scene, table, [table.id], 0.0, feet=np.zeros(0, dtype=bool))
+    joints = np.zeros((1, 22, 3))
+    joints[0, 0] = (0.0, table.center[1] - table.size[1] / 2 - past_edge, 0.9)
+    sample = Judged(joints, np.zeros((1, 3)), 0, np.zeros((0, 3)), np.zeros((0, 3), int),
+                    np.zeros(0))
+    assert judge.outside(sample) is outside

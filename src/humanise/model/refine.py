@@ -8,22 +8,27 @@ the global orientation and the body pose, each a linear spline over ``knots`` kn
 correction at the anchor frame spreads smoothly over its neighbours), against:
 
 - penetration: the body's capsules (``humanise.synth.body_volume``, the synthesis' own
-  collision volume) against the scene's points other than the floor and the target's group
-  (the target and what rests on it), as signed distances along the nearest point's normal,
-  so walls push a body back into the room (``Obstacles``: one k-d tree per scene; both
-  faces of a wall point towards the middle of the floor);
+  collision volume) against the scene's points other than the floor, as signed distances
+  along the nearest point's normal, so walls push a body back into the room
+  (``Obstacles``: one k-d tree per scene; both faces of a wall point towards the middle of
+  the floor). The target's group (the target and what rests on it) counts only for the
+  actions done beside it, and there not for the parts the action touches it with (open,
+  place: the forearms and hands);
 - contact at the anchor frame, by the success test's own rules (``eval/success.py``): sit,
   stand up and lie down put the pelvis inside the target's footprint and within a band
   above its surface; walk, turn to and jump up end within reach of the footprint, facing
   it; open and place bring the palm that comes nearest the target's box in the decoded
   motion onto its surface (within ``palm_gap``), at the frame it comes nearest;
 - the feet: a foot that is down in the decoded motion (ankle within 5 cm of its lowest
-  height in the clip) does not slide between judged frames, and no ankle goes below the
-  floor;
+  height in the clip) does not slide between judged frames (nor lift, beside the
+  target), and no ankle goes below the floor;
 - staying close: the residuals' size and their knot-to-knot change.
 
-Adam on the knots for ``steps`` steps; nearest points are looked up again every
-``requery_every`` steps. The result is the decoded motion plus the residuals.
+A sample of an action done beside its target that was decoded inside the target's
+footprint is first moved out of it (``humanise.model.standoff``), and the contact term
+keeps its pelvis ``clearance`` of the way out. Adam on the knots for ``steps`` steps;
+nearest points are looked up again every ``requery_every`` steps. The result is the
+decoded motion plus the residuals.
 """
 
 from __future__ import annotations
@@ -38,6 +43,7 @@ from torch import Tensor
 
 from humanise.body.skeleton import hand_points, joint_index
 from humanise.geometry.rotations import axis_angle_to_matrix
+from humanise.model.standoff import step_out
 from humanise.scene.labels import NYU40_IDS
 from humanise.scene.normalise import FLOOR
 from humanise.scene.surfaces import resting_on, support_height
@@ -77,6 +83,10 @@ class RefineConfig:
     target's footprint (``ActionSpec.reach``: walk's success allows 0.5 m, so 0.35 m)."""
     palm_gap: float = 0.02
     """Open, place: the palm within this distance of the target's box (success: 0.06)."""
+    clearance: float = 0.8
+    """Actions done beside the target: the anchor pelvis at least this share of the
+    action's ``standoff`` outside its footprint (``humanise.model.standoff`` moves a sample
+    decoded inside it out first)."""
 
 
 @dataclass
@@ -88,6 +98,9 @@ class Obstacles:
     normals: Float[np.ndarray, "N 3"]
     instance: Int[np.ndarray, " N"]
     tree: Any  # a scipy cKDTree, None without points
+    floor_tree: Any = None  # a 2-D cKDTree of the floor's points, None without a floor
+    wall_tree: Any = None  # a cKDTree of the walls' points (``walls`` indexes them), or None
+    walls: Int[np.ndarray, " W"] | None = None
 
     @classmethod
     def of(cls, scene: Scene) -> Obstacles:
@@ -109,8 +122,11 @@ class Obstacles:
         inward[:, :2] = middle - points[:, :2]
         flip = wall & ((normals * inward).sum(1) < 0)
         normals[flip] *= -1
+        walls = np.flatnonzero(wall)
         return cls(points, normals, scene.instance_ids[keep].astype(np.int64),
-                   cKDTree(points) if len(points) else None)
+                   cKDTree(points) if len(points) else None,
+                   cKDTree(floor[:, :2]) if len(floor) else None,
+                   cKDTree(points[walls]) if len(walls) else None, walls)
 
 
 @dataclass
@@ -169,6 +185,7 @@ class Refiner:
         self._extend = torch.as_tensor(caps.extend, dtype=torch.float32)
         self._fraction = torch.as_tensor(caps.fraction, dtype=torch.float32)
         self.radius = torch.as_tensor(caps.radius, dtype=torch.float32)
+        self._capsules = caps
         self._ankles = [joint_index("left_ankle"), joint_index("right_ankle")]
         self._toes = [joint_index("left_foot"), joint_index("right_foot")]
 
@@ -190,8 +207,20 @@ class Refiner:
         if len(targets) != k or len({t.action for t in targets}) != 1:
             raise ValueError("refine: one target per sample, all of one action")
         action = targets[0].action
+        rules = spec(action)
         rig = self.rig.prepare(betas)
-        anchor = spec(action).anchor_frame(frames)
+        anchor = rules.anchor_frame(frames)
+        stepped = 0
+        if rules.standoff > 0:  # out of the target first, if decoded inside it
+            with torch.no_grad():
+                offset = self.rig(rig, trans[:, :1], rotations[:, :1])[1][:, 0, 0] - trans[:, 0]
+            trans, rotations, moved = step_out(trans, rotations, offset, targets,
+                                               rules.standoff, anchor)
+            stepped = int(moved.moved.sum())
+        # beside the target, it is an obstacle too, but for the parts the action touches it
+        # with; what rests on it (sit, lie down) leaves it to the contact term
+        exempt = (self._capsules.exempt(rules.touching or frozenset()) if rules.standoff > 0
+                  else np.ones(len(self._capsules.radius), dtype=bool))
         judged = sorted({*range(0, frames, cfg.frame_step), anchor})
         full_spline = _spline(frames, min(cfg.knots, frames))
         knots = full_spline.shape[1]
@@ -226,8 +255,9 @@ class Refiner:
             _, joints = self.rig(rig, t_new, r_new)
             samples = self.capsule_samples(joints)  # [K, J, S, 3]
             if nearest is None or step % cfg.requery_every == 0:
-                nearest = _nearest_points(targets, samples.detach())
-            terms = self._terms(boxes, action, joints, r_new, samples, nearest, planted,
+                nearest = _nearest_points(targets, samples.detach(), exempt)
+            terms = self._terms(boxes, action, joints, r_new, samples, nearest,
+                                (planted, ankle_z),
                                 anchor_j, d_trans, d_orient, d_pose, low_toes, reach_at)
             total = sum(getattr(cfg, name) * value for name, value in terms.items())
             if step == 0:
@@ -238,13 +268,15 @@ class Refiner:
             total.backward()  # type: ignore[union-attr]
             optimiser.step()
         report = {f"{name}_before": v for name, v in first.items()}
+        report["stepped_out"] = float(stepped)
         report.update({f"{name}_after": float(v.detach()) for name, v in terms.items()})
         with torch.no_grad():
             t_all, r_all = _apply(full_spline, trans, rotations, d_trans, d_orient, d_pose)
         return t_all, r_all, report
 
     def _terms(self, boxes: _Boxes, action: str, joints: Tensor, rotations: Tensor,
-               samples: Tensor, nearest: tuple[Tensor, Tensor, Tensor], planted: Tensor,
+               samples: Tensor, nearest: tuple[Tensor, Tensor, Tensor],
+               planted_at: tuple[Tensor, Tensor],
                anchor: int, d_trans: Tensor, d_orient: Tensor, d_pose: Tensor,
                low_toes: Tensor, reach_at: tuple[Tensor, Tensor] | None = None
                ) -> dict[str, Tensor]:
@@ -260,15 +292,20 @@ class Refiner:
             frame, hand = reach_at
             palms = hand_points(joints)[torch.arange(k), frame, hand]  # [K, 3]
             gap = boxes.box_distance(palms[:, None, None])[:, 0, 0].abs()
-            contact = (gap - self.config.palm_gap).clamp(min=0).square().sum() / k
+            contact = ((gap - self.config.palm_gap).clamp(min=0).square().sum()
+                       + self._clear(boxes, action, joints[:, anchor, 0])) / k
         ankles = joints[..., self._ankles, :]
         slide = (ankles[:, 1:, :, :2] - ankles[:, :-1, :, :2]).norm(dim=-1)
+        planted, planted_z = planted_at  # a planted ankle does not slide
         held = planted[:, 1:] & planted[:, :-1]
+        # beside its target, whose points then push the body, nor lift (resting on it,
+        # holding the ankles' heights makes the feet slide as the pelvis settles)
+        lifted = (ankles[..., 2] - planted_z) * planted * (spec(action).standoff > 0)
         under = (boxes.floor_z[:, None, None] + 0.04 - ankles[..., 2]).clamp(min=0)
         toes = joints[..., self._toes, :2]
         toe_slide = (toes[:, 1:] - toes[:, :-1]).norm(dim=-1)
         toe_held = low_toes[:, 1:] & low_toes[:, :-1]
-        feet = ((slide * held).square().sum() + under.square().sum()
+        feet = ((slide * held).square().sum() + under.square().sum() + lifted.square().sum()
                 + (toe_slide * toe_held).square().sum()) / k
         prior = (d_trans.square().sum() + 0.5 * d_orient.square().sum()
                  + 0.1 * d_pose.square().sum()) / k
@@ -298,15 +335,21 @@ class Refiner:
         cos = (forward * towards).sum(-1) / (forward.norm(dim=-1) * towards.norm(dim=-1)
                                              ).clamp(min=1e-6)
         facing = (0.95 - cos).clamp(min=0) * (outside > 0.02)
-        return (far + 0.1 * facing).sum()
+        return (far + 0.1 * facing).sum() + self._clear(boxes, action, pelvis)
+
+    def _clear(self, boxes: _Boxes, action: str, pelvis: Tensor) -> Tensor:
+        """How far the pelvis is inside the margin it keeps from the target's footprint."""
+        margin = self.config.clearance * spec(action).standoff
+        return (margin - boxes.footprint_sdf(pelvis[:, :2])).clamp(min=0).square().sum()
 
 
-def _nearest_points(targets: list[RefineTarget], samples: Tensor
+def _nearest_points(targets: list[RefineTarget], samples: Tensor, exempt: np.ndarray
                     ) -> tuple[Tensor, Tensor, Tensor]:
-    """Each sample point's nearest obstacle point outside its target's group, and that
-    point's normal; ``valid`` is False where none is within ``SEARCH_RADIUS`` among the
-    ``NEIGHBOURS`` nearest (near the target its own points come first: what hides behind
-    them cannot be reached without touching the target)."""
+    """Each sample point's nearest obstacle point, and that point's normal: the target's
+    group counts only for the capsules not ``exempt`` (``[S]``: the parts the action
+    touches it with, as in synthesis); ``valid`` is False where none is within
+    ``SEARCH_RADIUS`` among the ``NEIGHBOURS`` nearest (near the target its own points come
+    first: what hides behind them cannot be reached without touching the target)."""
     obstacles = targets[0].obstacles
     points = torch.zeros_like(samples)
     normals = torch.zeros_like(samples)
@@ -319,8 +362,10 @@ def _nearest_points(targets: list[RefineTarget], samples: Tensor
     index = index.reshape(len(samples), -1, NEIGHBOURS)
     found = index < len(obstacles.points)
     safe = np.where(found, index, 0)
+    exempt_rows = np.tile(exempt, flat.shape[1] // len(exempt))[:, None]
     for row, target in enumerate(targets):
-        usable = found[row] & ~np.isin(obstacles.instance[safe[row]], target.group)
+        usable = found[row] & ~(np.isin(obstacles.instance[safe[row]], target.group)
+                                & exempt_rows)
         first = usable.argmax(axis=1)
         pick = safe[row][np.arange(len(first)), first]
         shape = samples[row].shape

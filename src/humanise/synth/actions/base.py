@@ -213,6 +213,9 @@ class ActionSpec:
     every_target: bool = True
     uses_free_run: bool = False  # ``fit`` needs the open floor in front of the target
     reach: float = 0.5  # metres from the footprint a body beside the target may stand
+    # metres outside the footprint where generation puts a body decoded inside the target
+    # (``humanise.model.standoff``); 0: the action rests on its target
+    standoff: float = 0.0
     camera: Camera = "across_travel"
     demo_targets: tuple[str, ...] = ()  # labels the demo tries it on, best first
 

@@ -20,6 +20,15 @@ def footprint_distance(obj: SceneObject, xy: np.ndarray) -> tuple[np.ndarray, np
     return np.linalg.norm(local - nearest_local, axis=-1), nearest
 
 
+def footprint_sdf(obj: SceneObject, xy: np.ndarray) -> np.ndarray:
+    """Signed distance from points ``[..., 2]`` to the object's footprint rectangle
+    (negative inside: how deep)."""
+    c, s = np.cos(obj.yaw), np.sin(obj.yaw)
+    local = (xy - obj.center[:2]) @ np.array([[c, -s], [s, c]])
+    q = np.abs(local) - obj.size[:2] / 2.0
+    return np.linalg.norm(np.maximum(q, 0), axis=-1) + np.minimum(q.max(axis=-1), 0)
+
+
 def angle_diff(a: np.ndarray, b: np.ndarray | float) -> np.ndarray:
     return np.abs(np.angle(np.exp(1j * (np.asarray(a) - b))))
 

@@ -41,6 +41,6 @@ class JumpUp(StandingFacing):
 JUMP_UP = JumpUp("jump_up", ("jump up in front of", "jump in front of", "hop up in front of"),
                  "none", phrasings=("do a jump in front of", "leap up in front of",
                                     "jump up and down in front of"),
-                 babel=("jump",), every_target=False, reach=REACH, camera="front",
+                 babel=("jump",), standoff=0.45, every_target=False, reach=REACH, camera="front",
                  rings=(0.3, 0.5, 0.7), ring=RING, facing_deg=FACING_DEG,
                  demo_targets=("bed", "sofa", "table", "bookshelf"))

@@ -104,10 +104,11 @@ class Open(HandAction):  # its anchor: the grasp
         palms = hand_points(sample.joints[sample.frame])
         touching = any(on_face(face, palms, SUCCESS_GAP, 0.0).any()
                        for face in front_faces(scene.target))
-        return touching and scene.standing(sample) and scene.clear_of_others(sample)
+        return (touching and scene.outside(sample) and scene.standing(sample)
+                and scene.clear_of_others(sample))
 
 
 OPEN = Open("open", ("open", "pull open", "open up"), "hand", touching=HANDS,
             phrasings=("swing open", "pull on the handle of", "open the door of"),
-            babel=("open", "open something"), camera="front",
+            babel=("open", "open something"), standoff=0.4, camera="front",
             demo_targets=("cabinet", "refrigerator", "door", "nightstand"))

@@ -93,12 +93,13 @@ class Place(HandAction):  # its anchor: the release
         dist, _ = footprint_distance(scene.target, palms[:, :2])
         above = palms[:, 2] - scene.surface
         over = (dist <= 0.0) & (above >= SUCCESS_ABOVE[0]) & (above <= SUCCESS_ABOVE[1])
-        return bool(over.any()) and scene.standing(sample) and scene.clear_of_others(sample)
+        return (bool(over.any()) and scene.outside(sample) and scene.standing(sample)
+                and scene.clear_of_others(sample))
 
 
 PLACE = Place("place", ("place something on", "put something on", "set something down on"),
               "hand", touching=HANDS,
               phrasings=("put an object on", "lay something on", "leave something on",
                          "put something down on"),
-              babel=("place something",), camera="front",
+              babel=("place something",), standoff=0.2, camera="front",
               demo_targets=("table", "desk", "coffee table", "nightstand"))

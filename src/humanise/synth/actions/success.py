@@ -2,9 +2,12 @@
 a user's question, did the body do what the sentence asked, with that object, without
 walking through another one?
 
-- ``beside``: the pelvis within ``WALK_REACH`` of the target's footprint, the body facing
-  its nearest point within ``facing_deg`` (synthesis' own tolerance) and standing: its
-  lowest foot point within ``STANDING`` of the floor;
+- ``beside``: the pelvis within ``WALK_REACH`` of the target's footprint and ``outside``
+  it, the body facing its nearest point within ``facing_deg`` (synthesis' own tolerance),
+  standing (its lowest foot point within ``STANDING`` of the floor) and clear of every
+  object, the target included;
+- ``outside``: the pelvis at least ``CLEAR_OF_FOOTPRINT`` outside the target's footprint
+  (a body beside an object does not stand in it; the hand actions ask this too);
 - ``resting``: the pelvis over the target's seat or lying surface (inside its footprint,
   ``FOOTPRINT_MARGIN`` allowed, and between the surface and ``PELVIS_ABOVE`` above it) and
   no other object inside the body (no point of it more than
@@ -23,13 +26,16 @@ import numpy as np
 from humanise.scene.normalise import FLOOR
 from humanise.scene.surfaces import support_height
 from humanise.scene.types import Scene, SceneObject
-from humanise.synth.actions.footprint import angle_diff, footprint_distance, heading
+from humanise.synth.actions.footprint import angle_diff, footprint_distance, footprint_sdf, heading
 
 FOOTPRINT_MARGIN = 0.05  # metres outside the footprint still "over" it (cushion overhang)
 PELVIS_ABOVE = (-0.05, 0.40)  # metres: the pelvis joint relative to the surface
 WALK_REACH = 0.5  # metres from the footprint
 FACING_DEG = 30.0
 STANDING = 0.05  # metres between the lowest foot point and the floor (synthesis' support)
+# metres the pelvis of a body beside the target stays outside its footprint (the data's
+# anchor pelvis: walk >= 0.11, place >= 0.06, open, turn to, jump up >= 0.26)
+CLEAR_OF_FOOTPRINT = 0.05
 
 
 @dataclasses.dataclass(frozen=True)
@@ -77,6 +83,10 @@ class SuccessScene:
         """The lowest foot point within ``STANDING`` of the floor at the judged frame."""
         return abs(float(sample.vertices[self.feet, 2].min()) - self.floor_z) <= STANDING
 
+    def outside(self, sample: Judged) -> bool:
+        """The pelvis at least ``CLEAR_OF_FOOTPRINT`` outside the target's footprint."""
+        return bool(footprint_sdf(self.target, sample.pelvis[:2]) >= CLEAR_OF_FOOTPRINT)
+
     def facing(self, sample: Judged, facing_deg: float = FACING_DEG) -> bool:
         """Facing the nearest point of the target's footprint within ``facing_deg`` (or
         standing over it)."""
@@ -93,9 +103,10 @@ class SuccessScene:
 
     def beside(self, sample: Judged, reach: float = WALK_REACH,
                facing_deg: float = FACING_DEG) -> bool:
-        """Standing within ``reach`` of the target, facing it (see the module doc)."""
-        return (self.within(sample, reach) and self.standing(sample)
-                and self.facing(sample, facing_deg))
+        """Standing within ``reach`` of the target and out of it, facing it, clear of
+        everything (see the module doc)."""
+        return (self.within(sample, reach) and self.outside(sample) and self.standing(sample)
+                and self.facing(sample, facing_deg) and self.clear_of_others(sample, True))
 
     def resting(self, sample: Judged) -> bool:
         """Seated or lying on the target's surface, no other object in the body."""
@@ -107,10 +118,12 @@ class SuccessScene:
             return False
         return self.clear_of_others(sample)
 
-    def clear_of_others(self, sample: Judged) -> bool:
-        """No point of another object deeper than ``PENETRATION_DEPTH`` inside the body."""
+    def clear_of_others(self, sample: Judged, target_too: bool = False) -> bool:
+        """No point of another object (``target_too``: of any) deeper than
+        ``PENETRATION_DEPTH`` inside the body."""
         from humanise.motion import measures  # torch: only where a body is judged
 
         inside = measures.points_inside(sample.vertices, sample.faces, self.points, self.tree,
                                         sample.around)
-        return measures.penetration_rate([inside], self.nontarget) == 0.0
+        counted = None if target_too else self.nontarget
+        return measures.penetration_rate([inside], counted) == 0.0

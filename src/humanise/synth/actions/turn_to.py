@@ -43,6 +43,6 @@ class TurnTo(StandingFacing):
 
 TURN_TO = TurnTo("turn_to", ("turn to", "turn towards", "turn around to face"), "none",
                  phrasings=("turn to face", "face", "turn and look at", "turn round to"),
-                 babel=("turn",), every_target=False, reach=REACH, camera="front",
+                 babel=("turn",), standoff=0.5, every_target=False, reach=REACH, camera="front",
                  rings=(0.5, 0.9, 1.4, 2.0), ring=RING, facing_deg=FACING_DEG,
                  demo_targets=("window", "television", "door", "bookshelf"))

@@ -60,5 +60,5 @@ class Walk(ActionSpec):
 WALK = Walk("walk", ("walk to", "go to", "walk over to", "approach", "head over to"), "none",
             phrasings=("move to", "make your way to", "walk up to", "go over to",
                        "step over to", "come to"),
-            babel=("walk",), uses_free_run=True, camera="across_travel",
+            babel=("walk",), standoff=0.25, uses_free_run=True, camera="across_travel",
             demo_targets=("bookshelf", "television", "desk", "table", "cabinet"))
