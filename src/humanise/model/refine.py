@@ -188,6 +188,22 @@ class Refiner:
         self._capsules = caps
         self._ankles = [joint_index("left_ankle"), joint_index("right_ankle")]
         self._toes = [joint_index("left_foot"), joint_index("right_foot")]
+        self._soles: dict[bytes, float] = {}
+
+    def sole_height(self, betas: Tensor) -> float:
+        """How high the lowest ankle or foot joint stands over the soles (the feet's lowest
+        vertex) in the rest pose: where it is when a foot is flat on the floor."""
+        key = betas.detach().cpu().numpy().tobytes()
+        if key not in self._soles:
+            from humanise.body.regions import regions
+
+            with torch.no_grad():
+                rest = self.model.forward(torch.zeros(1, 3), torch.zeros(1, 3),
+                                          torch.zeros(1, 21, 3), betas, lod="proxy")
+            feet = torch.as_tensor(regions(self.model, "proxy").feet)
+            low = rest.joints[0, self._ankles + self._toes, 2].min()
+            self._soles[key] = float(low - rest.vertices[0, feet, 2].min())
+        return self._soles[key]
 
     def capsule_samples(self, joints: Float[Tensor, "... 22 3"]) -> Float[Tensor, "... S 3"]:
         """The capsules' axis samples (``Capsules.samples``, differentiable)."""
@@ -241,6 +257,7 @@ class Refiner:
             floor = torch.as_tensor([t.floor_z for t in targets], dtype=joints0.dtype)
             low_toes = joints0[..., self._toes, 2] - floor[:, None, None] < cfg.toe_height
         boxes = _Boxes(targets)
+        sole = self.sole_height(betas)
         reach_at = None
         if spec(action).contact_kind == "hand":  # the frame and palm nearest the target
             with torch.no_grad():
@@ -257,7 +274,7 @@ class Refiner:
             if nearest is None or step % cfg.requery_every == 0:
                 nearest = _nearest_points(targets, samples.detach(), exempt)
             terms = self._terms(boxes, action, joints, r_new, samples, nearest,
-                                (planted, ankle_z),
+                                (planted, ankle_z, sole),
                                 anchor_j, d_trans, d_orient, d_pose, low_toes, reach_at)
             total = sum(getattr(cfg, name) * value for name, value in terms.items())
             if step == 0:
@@ -276,27 +293,29 @@ class Refiner:
 
     def _terms(self, boxes: _Boxes, action: str, joints: Tensor, rotations: Tensor,
                samples: Tensor, nearest: tuple[Tensor, Tensor, Tensor],
-               planted_at: tuple[Tensor, Tensor],
+               planted_at: tuple[Tensor, Tensor, float],
                anchor: int, d_trans: Tensor, d_orient: Tensor, d_pose: Tensor,
                low_toes: Tensor, reach_at: tuple[Tensor, Tensor] | None = None
                ) -> dict[str, Tensor]:
         k = len(joints)
         points, normals, valid = nearest
+        sole = planted_at[2]
         radius = self.radius.expand(samples.shape[:-1])
         signed = ((samples - points) * normals).sum(-1)
         close = valid & ((samples - points).norm(dim=-1) < radius + 0.05)
         penetration = ((radius - signed).clamp(min=0) * close).square().sum() / k
         if reach_at is None:
-            contact = self._contact(boxes, action, joints[:, anchor], rotations[:, anchor]) / k
+            contact = self._contact(boxes, action, joints[:, anchor], rotations[:, anchor],
+                                    sole) / k
         else:  # a palm onto the target's surface, where it came nearest
             frame, hand = reach_at
             palms = hand_points(joints)[torch.arange(k), frame, hand]  # [K, 3]
             gap = boxes.box_distance(palms[:, None, None])[:, 0, 0].abs()
             contact = ((gap - self.config.palm_gap).clamp(min=0).square().sum()
-                       + self._clear(boxes, action, joints[:, anchor, 0])) / k
+                       + self._clear(boxes, action, joints[:, anchor], sole)) / k
         ankles = joints[..., self._ankles, :]
         slide = (ankles[:, 1:, :, :2] - ankles[:, :-1, :, :2]).norm(dim=-1)
-        planted, planted_z = planted_at  # a planted ankle does not slide
+        planted, planted_z, _ = planted_at  # a planted ankle does not slide
         held = planted[:, 1:] & planted[:, :-1]
         # beside its target, whose points then push the body, nor lift (resting on it,
         # holding the ankles' heights makes the feet slide as the pelvis settles)
@@ -314,8 +333,8 @@ class Refiner:
         return {"penetration": penetration, "contact": contact, "feet": feet, "prior": prior,
                 "smooth": smooth}  # type: ignore[dict-item]
 
-    def _contact(self, boxes: _Boxes, action: str, joints: Tensor, rotations: Tensor
-                 ) -> Tensor:
+    def _contact(self, boxes: _Boxes, action: str, joints: Tensor, rotations: Tensor,
+                 sole: float) -> Tensor:
         """The anchor frame's distance from the success test's conditions, per action."""
         cfg = self.config
         pelvis = joints[:, 0]
@@ -335,12 +354,18 @@ class Refiner:
         cos = (forward * towards).sum(-1) / (forward.norm(dim=-1) * towards.norm(dim=-1)
                                              ).clamp(min=1e-6)
         facing = (0.95 - cos).clamp(min=0) * (outside > 0.02)
-        return (far + 0.1 * facing).sum() + self._clear(boxes, action, pelvis)
+        return (far + 0.1 * facing).sum() + self._clear(boxes, action, joints, sole)
 
-    def _clear(self, boxes: _Boxes, action: str, pelvis: Tensor) -> Tensor:
-        """How far the pelvis is inside the margin it keeps from the target's footprint."""
+    def _clear(self, boxes: _Boxes, action: str, joints: Tensor, sole: float) -> Tensor:
+        """Beside the target at the anchor frame (``joints``: ``[K, 22, 3]``): how far the
+        pelvis is inside the margin it keeps from the target's footprint, and how far the
+        lowest foot joint is from standing on the floor (``sole``: its height over the
+        soles)."""
         margin = self.config.clearance * spec(action).standoff
-        return (margin - boxes.footprint_sdf(pelvis[:, :2])).clamp(min=0).square().sum()
+        near = (margin - boxes.footprint_sdf(joints[:, 0, :2])).clamp(min=0).square()
+        low = joints[:, self._ankles + self._toes, 2].min(dim=1).values
+        standing = (low - boxes.floor_z - sole).square()
+        return (near + standing).sum()
 
 
 def _nearest_points(targets: list[RefineTarget], samples: Tensor, exempt: np.ndarray
