@@ -10,6 +10,7 @@ import pytest
 import torch
 from scipy.spatial import cKDTree
 
+from humanise.body.regions import regions
 from humanise.body.skeleton import joint_index
 from humanise.geometry.rotations import axis_angle_to_matrix
 from humanise.model.refine import Obstacles, RefineConfig, Refiner, RefineTarget
@@ -22,10 +23,12 @@ FRAMES = 20
 
 def standing(model, x: float, y: float, facing: float, k: int = 2
              ) -> tuple[torch.Tensor, torch.Tensor]:
-    """k still, upright bodies with the ankles 8 cm up, facing ``facing`` (radians from +x)."""
-    rest = model.rest_joints()[0].detach()
-    ankle = rest[[joint_index("left_ankle"), joint_index("right_ankle")], 2].min()
-    trans = torch.tensor([float(x), float(y), float(0.08 - ankle)]).expand(k, FRAMES, 3).clone()
+    """k still, upright bodies standing on the floor (their soles at z = 0), facing
+    ``facing`` (radians from +x)."""
+    rest = model.forward(torch.zeros(1, 3), torch.zeros(1, 3), torch.zeros(1, 21, 3),
+                         lod="proxy")
+    sole = rest.vertices[0, regions(model, "proxy").feet, 2].min()
+    trans = torch.tensor([float(x), float(y), -float(sole)]).expand(k, FRAMES, 3).clone()
     yaw = facing + np.pi / 2  # the rest body faces -y
     rotvec = torch.zeros(k, FRAMES, 22, 3)
     rotvec[..., 0, 2] = yaw
@@ -148,3 +151,19 @@ def test_feet_gliding_over_the_floor_are_held(refiner, anny_model):
     assert foot_skating_ratio(before, 0.0) > 0.9  # every frame step skates
     assert foot_skating_ratio(after, 0.0) < 0.5 * foot_skating_ratio(before, 0.0)
     assert terms["feet_after"] < 0.5 * terms["feet_before"]
+
+
+def test_a_body_beside_its_target_ends_with_a_foot_on_the_floor(refiner, anny_model):
+    rng = np.random.default_rng(5)
+    scene, obstacles = setting([(kit.table(rng), (0.0, 1.0), 0.0)])
+    table = scene.objects[-1]
+    target = RefineTarget.prepare(scene, table, "walk", obstacles)
+    near_edge = table.center[1] - table.size[1] / 2 - 0.3
+    trans, rotations = standing(anny_model, 0.0, float(near_edge), np.pi / 2)
+    trans[..., 2] += 0.06  # both feet 6 cm over the floor: not standing
+    betas = anny_model.default_betas(1)
+    new_trans, new_rot, _ = refiner.refine([target] * 2, trans, rotations, betas)
+    rig = refiner.rig.prepare(betas)
+    feet = [joint_index(n) for n in ("left_ankle", "right_ankle", "left_foot", "right_foot")]
+    low = refiner.rig(rig, new_trans, new_rot)[1][:, -1, feet, 2].min(dim=1).values
+    assert (low - refiner.sole_height(betas)).abs().max() < 0.02  # from 6 cm (success: 5)
