@@ -49,7 +49,9 @@ from humanise.scene.normalise import FLOOR
 from humanise.scene.surfaces import resting_on, support_height
 from humanise.scene.types import Scene, SceneObject
 from humanise.synth.actions import spec
+from humanise.synth.actions.base import HandAction, PalmGoal
 
+VOXEL = 0.03  # metres: obstacle points are thinned to one per cell and object
 SEARCH_RADIUS = 0.35  # metres: farther obstacle points cannot touch a capsule (radii < 0.2)
 NEIGHBOURS = 4  # nearest points looked at per capsule sample
 
@@ -82,7 +84,8 @@ class RefineConfig:
     """Walk, turn to, jump up: the pelvis within this share of the action's reach of the
     target's footprint (``ActionSpec.reach``: walk's success allows 0.5 m, so 0.35 m)."""
     palm_gap: float = 0.02
-    """Open, place: the palm within this distance of the target's box (success: 0.06)."""
+    """Open, place of a target without palm goals (``HandAction.palm_goals``): the palm
+    within this distance of the target's box."""
     clearance: float = 0.8
     """Actions done beside the target: the anchor pelvis at least this share of the
     action's ``standoff`` outside its footprint (``humanise.model.standoff`` moves a sample
@@ -106,7 +109,13 @@ class Obstacles:
     def of(cls, scene: Scene) -> Obstacles:
         from scipy.spatial import cKDTree
 
-        keep = scene.semantic_ids != FLOOR
+        keep = np.flatnonzero(scene.semantic_ids != FLOOR)
+        # one point per VOXEL cell and object: the lookups are most of the refinement's
+        # time, and a cell is far smaller than a capsule
+        cells = np.floor(scene.points[keep] / VOXEL).astype(np.int64)
+        _, first = np.unique(np.column_stack([cells, scene.instance_ids[keep]]), axis=0,
+                             return_index=True)
+        keep = keep[np.sort(first)]
         points = scene.points[keep].astype(np.float64)
         if scene.normals is not None:
             normals = scene.normals[keep].astype(np.float64)
@@ -256,12 +265,12 @@ class Refiner:
             # the skating metric's feet: foot joints low over the floor (eval.runner)
             floor = torch.as_tensor([t.floor_z for t in targets], dtype=joints0.dtype)
             low_toes = joints0[..., self._toes, 2] - floor[:, None, None] < cfg.toe_height
-        boxes = _Boxes(targets)
+        boxes = _Boxes(targets, cfg.palm_gap)
         sole = self.sole_height(betas)
         reach_at = None
-        if spec(action).contact_kind == "hand":  # the frame and palm nearest the target
+        if spec(action).contact_kind == "hand":  # the frame and palm nearest its goal
             with torch.no_grad():
-                gap = boxes.box_distance(hand_points(joints0)).abs()  # [K, T, 2]
+                gap = boxes.palm_gap(hand_points(joints0))  # [K, T, 2]
                 nearest_at = gap.reshape(k, -1).argmin(dim=1)
             reach_at = (nearest_at // 2, nearest_at % 2)
         nearest = None
@@ -271,7 +280,8 @@ class Refiner:
             t_new, r_new = _apply(spline, trans_j, rotations_j, d_trans, d_orient, d_pose)
             _, joints = self.rig(rig, t_new, r_new)
             samples = self.capsule_samples(joints)  # [K, J, S, 3]
-            if nearest is None or step % cfg.requery_every == 0:
+            # (the last step only reports the terms: the last lookup's points serve it)
+            if nearest is None or (step % cfg.requery_every == 0 and step < cfg.steps):
                 nearest = _nearest_points(targets, samples.detach(), exempt)
             terms = self._terms(boxes, action, joints, r_new, samples, nearest,
                                 (planted, ankle_z, sole),
@@ -310,9 +320,9 @@ class Refiner:
         else:  # a palm onto the target's surface, where it came nearest
             frame, hand = reach_at
             palms = hand_points(joints)[torch.arange(k), frame, hand]  # [K, 3]
-            gap = boxes.box_distance(palms[:, None, None])[:, 0, 0].abs()
-            contact = ((gap - self.config.palm_gap).clamp(min=0).square().sum()
-                       + self._clear(boxes, action, joints[:, anchor], sole)) / k
+            gap = boxes.palm_gap(palms[:, None, None])[:, 0, 0]
+            at_reach = joints[torch.arange(k), frame]  # judged where the hand does it
+            contact = (gap.square().sum() + self._clear(boxes, action, at_reach, sole)) / k
         ankles = joints[..., self._ankles, :]
         slide = (ankles[:, 1:, :, :2] - ankles[:, :-1, :, :2]).norm(dim=-1)
         planted, planted_z, _ = planted_at  # a planted ankle does not slide
@@ -403,7 +413,7 @@ def _nearest_points(targets: list[RefineTarget], samples: Tensor, exempt: np.nda
 class _Boxes:
     """The samples' targets as tensors: footprint rectangles, surfaces, floors."""
 
-    def __init__(self, targets: list[RefineTarget]) -> None:
+    def __init__(self, targets: list[RefineTarget], palm_gap: float = 0.02) -> None:
         objs = [t.target for t in targets]
         self.centre = torch.as_tensor(np.array([o.center[:2] for o in objs]), dtype=torch.float32)
         self.half = torch.as_tensor(np.array([o.size[:2] / 2 for o in objs]), dtype=torch.float32)
@@ -421,6 +431,8 @@ class _Boxes:
         self.top = torch.as_tensor([t.surface if t.surface is not None
                                     else t.target.center[2] + t.target.size[2] / 2
                                     for t in targets], dtype=torch.float32)
+        self.palm_gap_m = palm_gap
+        self.goals, self.has_goals = _palm_goals(targets)
 
     def local(self, xy: Float[Tensor, "K ... 2"]) -> Float[Tensor, "K ... 2"]:
         """Points of sample ``K`` in its target's box frame."""
@@ -445,8 +457,45 @@ class _Boxes:
                        ((points[..., 2] - mid).abs() - half_z)[..., None]], dim=-1)
         return q.clamp(min=0).norm(dim=-1) + q.max(dim=-1).values.clamp(max=0)
 
+    def palm_gap(self, palms: Float[Tensor, "K T H 3"]) -> Float[Tensor, "K T H"]:
+        """How far palms (sample ``K``'s) are from where the action wants a palm
+        (``HandAction.palm_goals``: the nearest of its boxes), or, for a target without
+        goals, from within ``palm_gap`` of its box."""
+        fallback = (self.box_distance(palms).abs() - self.palm_gap_m).clamp(min=0)
+        if self.goals is None:
+            return fallback
+        centre, ax, ay, lo, hi = (g[:, None, None] for g in self.goals)  # [K, 1, 1, G, .]
+        rel = palms[..., None, :2] - centre
+        local = torch.stack([(rel * ax).sum(-1), (rel * ay).sum(-1),
+                             palms[..., None, 2].expand(rel.shape[:-1])], -1)
+        excess = (lo - local).clamp(min=0) + (local - hi).clamp(min=0)
+        gap = excess.norm(dim=-1).min(dim=-1).values
+        return torch.where(self.has_goals[:, None, None], gap, fallback)
+
     def nearest_on_footprint(self, xy: Float[Tensor, "K 2"]) -> Float[Tensor, "K 2"]:
         local = torch.maximum(torch.minimum(self.local(xy), self.half), -self.half)
         back = torch.stack([self.cos * local[:, 0] - self.sin * local[:, 1],
                             self.sin * local[:, 0] + self.cos * local[:, 1]], -1)
         return back + self.centre
+
+
+def _palm_goals(targets: list[RefineTarget]) -> tuple[tuple[Tensor, ...] | None, Tensor]:
+    """The samples' ``PalmGoal`` boxes as tensors ``[K, G, ...]`` (a sample with fewer
+    goals repeats its first), and which samples have any; None for actions without."""
+    rules = spec(targets[0].action)
+    if not isinstance(rules, HandAction):
+        return None, torch.zeros(len(targets), dtype=torch.bool)
+    goals = [rules.palm_goals(t.target, t.surface) for t in targets]
+    width = max((len(g) for g in goals), default=0)
+    if width == 0:
+        return None, torch.zeros(len(targets), dtype=torch.bool)
+    rows = []
+    for g in goals:
+        g = g or [PalmGoal(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, 1.0]),
+                           np.zeros(3), np.zeros(3))]  # a stand-in: its sample falls back
+        rows.append(g + [g[0]] * (width - len(g)))
+    fields = ("centre", "axis_x", "axis_y", "lo", "hi")
+    tensors = tuple(torch.as_tensor(np.array([[getattr(goal, f) for goal in row]
+                                              for row in rows]), dtype=torch.float32)
+                    for f in fields)
+    return tensors, torch.as_tensor([bool(g) for g in goals])

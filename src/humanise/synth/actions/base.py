@@ -307,10 +307,27 @@ class StandingFacing(ActionSpec):
         return {}
 
 
+@dataclasses.dataclass(frozen=True)
+class PalmGoal:
+    """Where a palm should be at a hand action's anchor: a box on the floor plan (its
+    centre, its two unit axes) with bounds ``lo``, ``hi`` along them and in height."""
+
+    centre: np.ndarray  # [2]
+    axis_x: np.ndarray  # [2]
+    axis_y: np.ndarray  # [2]
+    lo: np.ndarray  # [3]: along x, along y, height
+    hi: np.ndarray  # [3]
+
+
 class HandAction(ActionSpec):
     """An action whose anchor lies inside its clips, where a hand touches the target
     (open, place): the frame the generator recorded, else (a BABEL clip) the one where a
     palm reaches farthest from the pelvis over the floor plan."""
+
+    def palm_goals(self, target: SceneObject, surface: float | None) -> list[PalmGoal]:
+        """Where its success test wants a palm (one box each way to do it; ``surface``:
+        the target's support height): what the refinement pulls the reaching palm into."""
+        raise NotImplementedError
 
     def anchor_of(self, motion: Motion, joints: np.ndarray) -> int:
         if "anchor_frame" in motion.source:

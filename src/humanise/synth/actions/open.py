@@ -18,6 +18,7 @@ from humanise.scene.types import Scene, SceneObject
 from humanise.synth.actions.base import (
     Face,
     HandAction,
+    PalmGoal,
     angle_diff,
     classes,
     face_placements,
@@ -99,6 +100,14 @@ class Open(HandAction):  # its anchor: the grasp
         gaps = np.stack([np.abs(face.local(palms)[..., 0]) for face in front_faces(
             scene.target)]).min(axis=(0, 2))
         return int(np.argmin(gaps))
+
+    def palm_goals(self, target: SceneObject, surface: float | None) -> list[PalmGoal]:
+        return [PalmGoal(face.centre, face.normal, face.along,
+                         np.array([-FACE_INSIDE, -(face.half_width - FACE_MARGIN),
+                                   face.bottom + FACE_MARGIN]),
+                         np.array([FACE_GAP, face.half_width - FACE_MARGIN,
+                                   face.top - FACE_MARGIN]))
+                for face in front_faces(target)]
 
     def succeeds(self, scene: SuccessScene, sample: Judged) -> bool:
         palms = hand_points(sample.joints[sample.frame])

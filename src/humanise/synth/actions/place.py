@@ -16,6 +16,7 @@ from humanise.body.skeleton import hand_points
 from humanise.scene.types import Scene, SceneObject
 from humanise.synth.actions.base import (
     HandAction,
+    PalmGoal,
     angle_diff,
     classes,
     footprint_distance,
@@ -85,6 +86,15 @@ class Place(HandAction):  # its anchor: the release
         dist, _ = footprint_distance(scene.target, palms[..., :2].reshape(-1, 2))
         gap = np.abs(palms[..., 2] - scene.surface).reshape(-1) + dist
         return int(np.argmin(gap.reshape(len(joints), 2).min(axis=1)))
+
+    def palm_goals(self, target: SceneObject, surface: float | None) -> list[PalmGoal]:
+        if surface is None:
+            return []
+        c, s = np.cos(target.yaw), np.sin(target.yaw)
+        inside = np.maximum(target.size[:2] / 2.0 - OVER, 0.0)  # over the top, off its edge
+        return [PalmGoal(target.center[:2], np.array([c, s]), np.array([-s, c]),
+                         np.array([-inside[0], -inside[1], surface + 0.01]),
+                         np.array([inside[0], inside[1], surface + ABOVE[1]]))]
 
     def succeeds(self, scene: SuccessScene, sample: Judged) -> bool:
         if scene.surface is None:
