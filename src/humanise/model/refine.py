@@ -17,8 +17,10 @@ correction at the anchor frame spreads smoothly over its neighbours), against:
 - contact at the anchor frame, by the success test's own rules (``eval/success.py``): sit,
   stand up and lie down put the pelvis inside the target's footprint and within a band
   above its surface; walk, turn to and jump up end within reach of the footprint, facing
-  it; open and place bring the palm that comes nearest the target's box in the decoded
-  motion onto its surface (within ``palm_gap``), at the frame it comes nearest;
+  it; open and place bring the palm that comes nearest its goal in the decoded motion
+  into it (``HandAction.palm_goals``: where the success test wants a palm), at the frame
+  it comes nearest; every action done beside the target keeps its pelvis out of the
+  footprint and ends standing (its lowest foot joint at its rest height over the soles);
 - the feet: a foot that is down in the decoded motion (ankle within 5 cm of its lowest
   height in the clip) does not slide between judged frames (nor lift, beside the
   target), and no ankle goes below the floor;

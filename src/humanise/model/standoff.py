@@ -3,21 +3,22 @@
 The decoder places the body relative to the object's centre. For the actions done beside
 an object (walk to, turn to, jump up in front of, open, place) a sample can end with its
 pelvis inside the object's footprint: in a room unlike the training rooms the prior's
-sample of "where to stand around it" tends to the middle of the places around it (a
-third of the decoded walks in unseen procedural rooms, nearly all in the real living
-room). The refinement's gradients cannot mend that: from inside, the nearest way out is
-as likely the back against the wall as the open front.
+sample of "where to stand around it" tends to the middle of the places around it (22-58 %
+of those actions' samples in unseen procedural rooms, nearly every walk in the real
+living room). The refinement's gradients cannot mend that: from inside, the nearest way
+out is as likely the back against the wall as the open front.
 
-So before the optimisation such a sample is moved, whole, to a free standing place:
-a point ``ActionSpec.standoff`` metres outside the footprint, over the floor, on the
-room's side of the walls, with no scene point within ``BODY_RADIUS`` of a column from
-the ankles to the head, the one
-nearest where the pelvis entered that margin (a walk ends where it came from; a body
-inside at every frame moves to the free place nearest its anchor pelvis). A clip that
-travels is bent by a shift that grows with the distance it has walked (nothing at its
-start, all of it from the anchor on), so planted feet barely slide, and turns over its
-last second to face the target's nearest point; a clip done on the spot moves rigidly
-and turns, whole, about its anchor pelvis to face it.
+So before the optimisation a sample whose anchor pelvis is closer than half the action's
+``ActionSpec.standoff`` to the footprint is moved to a free standing place: a point
+``standoff`` metres outside the footprint, over the floor, on the room's side of the
+walls, with no scene point within ``BODY_RADIUS`` of a column from the ankles to the head,
+the one nearest where the pelvis path entered that margin (a walk ends where it came
+from; a body inside at every frame moves to the free place nearest its anchor pelvis).
+A clip that travels is bent by a shift that grows with the distance it has walked
+(nothing at its start, all of it from the anchor on), so planted feet slide little, and
+turns over its last second to face the target's nearest point; a clip done on the spot
+moves rigidly and turns, whole, about its anchor pelvis to face it. With no free place a
+sample stays as decoded.
 """
 
 from __future__ import annotations
@@ -105,7 +106,7 @@ def entry_point(pelvis: np.ndarray, target: SceneObject, margin: float, anchor: 
 def step_out(trans: Float[Tensor, "K T 3"], rotations: Float[Tensor, "K T 22 3 3"],
              pelvis_offset: Float[Tensor, "K 3"], targets: list, standoff: float,
              anchor: int) -> tuple[Tensor, Tensor, Moved]:
-    """Each sample whose anchor pelvis is closer than ``standoff`` to its target's
+    """Each sample whose anchor pelvis is closer than half ``standoff`` to its target's
     footprint moved to a free place ``standoff`` outside it (see the module doc);
     ``targets``: the refinement's ``RefineTarget`` of each sample, ``pelvis_offset``: the
     pelvis joint less ``trans``."""

@@ -326,8 +326,9 @@ class HandAction(ActionSpec):
 
     def palm_goals(self, target: SceneObject, surface: float | None) -> list[PalmGoal]:
         """Where its success test wants a palm (one box each way to do it; ``surface``:
-        the target's support height): what the refinement pulls the reaching palm into."""
-        raise NotImplementedError
+        the target's support height): what the refinement pulls the reaching palm into.
+        None given (the default), it pulls the palm onto the target's box."""
+        return []
 
     def anchor_of(self, motion: Motion, joints: np.ndarray) -> int:
         if "anchor_frame" in motion.source:
