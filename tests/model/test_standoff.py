@@ -49,9 +49,9 @@ def test_the_ring_lies_its_distance_outside_the_footprint_without_gaps(yaw):
     assert np.diff(np.r_[angles, angles[0] + 2 * math.pi]).max() < 0.3
 
 
-def _offset(refiner: Refiner, model, trans, rotations) -> torch.Tensor:
-    rig = refiner.rig.prepare(model.default_betas(1))
-    return refiner.rig(rig, trans[:, :1], rotations[:, :1])[1][:, 0, 0] - trans[:, 0]
+def _offset(model) -> torch.Tensor:
+    """The pelvis less ``trans``: the rest pose's pelvis."""
+    return model.rest_joints()[0, 0].detach()
 
 
 def _pelvis(refiner, model, trans, rotations) -> np.ndarray:
@@ -69,6 +69,14 @@ def _facing_error(rotations: torch.Tensor, pelvis: np.ndarray, target: SceneObje
     return math.degrees(float(angle_diff(np.array(heading(orient)), towards)))
 
 
+def _stepped_out(refiner, model, trans, rotations, target):
+    """``step_out`` of one clip at its action's standoff, anchored at its last frame, and
+    the moved clip's pelvis path."""
+    new_trans, new_rot, moved = step_out(trans, rotations, _offset(model), [target],
+                                         spec(target.action).standoff, FRAMES - 1)
+    return new_trans, new_rot, moved, _pelvis(refiner, model, new_trans, new_rot)[0]
+
+
 @pytest.fixture(scope="module")
 def refiner(anny_model):
     return Refiner(anny_model, RefineConfig(steps=40))
@@ -82,12 +90,10 @@ def test_a_walk_decoded_into_the_table_ends_beside_it_where_it_came_from(refiner
     # a walk from 2 m in front (-y) that ends at the table's centre, facing a bit askew
     trans, rotations = _long(*standing(anny_model, 0.0, -1.0, math.pi / 2 + 0.4, k=1))
     trans[..., 1] += torch.linspace(0.0, 2.0, FRAMES)
-    offset = _offset(refiner, anny_model, trans, rotations)
+    new_trans, new_rot, moved, pelvis = _stepped_out(refiner, anny_model, trans, rotations,
+                                                     target)
     standoff = spec("walk").standoff
-    new_trans, new_rot, moved = step_out(trans, rotations, offset, [target], standoff,
-                                         FRAMES - 1)
-    assert moved.moved.tolist() == [True]
-    pelvis = _pelvis(refiner, anny_model, new_trans, new_rot)[0]
+    assert moved.tolist() == [True]
     assert footprint_sdf(table, pelvis[-1, :2]) == pytest.approx(standoff, abs=1e-5)
     assert pelvis[-1, 1] < table.center[1] - table.size[1] / 2  # in front, where it came from
     assert torch.equal(new_trans[0, 0], trans[0, 0])  # the walk starts where it did
@@ -103,12 +109,10 @@ def test_a_body_inside_a_cabinet_at_a_wall_moves_out_at_the_front_whole(refiner,
     target = RefineTarget.prepare(scene, cabinet, "turn_to", Obstacles.of(scene))
     # standing still, 3 cm behind the cabinet's centre, facing away from it (+x)
     trans, rotations = _long(*standing(anny_model, 0.0, float(cabinet.center[1]) + 0.03, 0.0, k=1))
-    offset = _offset(refiner, anny_model, trans, rotations)
+    new_trans, new_rot, moved, pelvis = _stepped_out(refiner, anny_model, trans, rotations,
+                                                     target)
     standoff = spec("turn_to").standoff
-    new_trans, new_rot, moved = step_out(trans, rotations, offset, [target], standoff,
-                                         FRAMES - 1)
-    assert moved.moved.tolist() == [True]
-    pelvis = _pelvis(refiner, anny_model, new_trans, new_rot)[0]
+    assert moved.tolist() == [True]
     assert footprint_sdf(cabinet, pelvis[:, :2]) == pytest.approx(standoff, abs=1e-5)
     assert (pelvis[:, 1] < cabinet.center[1] - cabinet.size[1] / 2).all()  # the room's side
     assert np.ptp(pelvis[:, :2] - _pelvis(refiner, anny_model, trans, rotations)[0, :, :2],
@@ -123,9 +127,9 @@ def test_a_body_beside_its_target_or_with_nowhere_to_go_stays(refiner, anny_mode
     target = RefineTarget.prepare(scene, table, "walk", Obstacles.of(scene))
     beside = float(table.center[1] - table.size[1] / 2 - 0.3)
     trans, rotations = _long(*standing(anny_model, 0.0, beside, math.pi / 2, k=1))
-    offset = _offset(refiner, anny_model, trans, rotations)
+    offset = _offset(anny_model)
     new_trans, new_rot, moved = step_out(trans, rotations, offset, [target], 0.25, FRAMES - 1)
-    assert not moved.moved.any()
+    assert not moved.any()
     assert torch.equal(new_trans, trans) and torch.equal(new_rot, rotations)
     # asked to stand 5 m from a table in a 5 m room: no place is on the floor
     places = ring(table, 0.25)
@@ -133,9 +137,9 @@ def test_a_body_beside_its_target_or_with_nowhere_to_go_stays(refiner, anny_mode
     assert not free_places(ring(table, 5.0), 0.0, target.obstacles).any()
     inside = _long(*standing(anny_model, 0.0, float(table.center[1]), math.pi / 2, k=1))
     _, _, moved = step_out(*inside, offset, [target], 5.0, FRAMES - 1)
-    assert not moved.moved.any()
+    assert not moved.any()
     _, _, moved = step_out(*inside, offset, [target], 0.25, FRAMES - 1)
-    assert moved.moved.all()
+    assert moved.all()
 
 
 def test_free_places_keep_a_body_radius_from_every_point(anny_model):

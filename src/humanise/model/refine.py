@@ -239,11 +239,10 @@ class Refiner:
         anchor = rules.anchor_frame(frames)
         stepped = 0
         if rules.standoff > 0:  # out of the target first, if decoded inside it
-            with torch.no_grad():
-                offset = self.rig(rig, trans[:, :1], rotations[:, :1])[1][:, 0, 0] - trans[:, 0]
+            offset = self.model.rest_joints(betas)[0, 0].detach()  # pelvis = trans + offset
             trans, rotations, moved = step_out(trans, rotations, offset, targets,
                                                rules.standoff, anchor)
-            stepped = int(moved.moved.sum())
+            stepped = int(moved.sum())
         # beside the target, it is an obstacle too, but for the parts the action touches it
         # with; what rests on it (sit, lie down) leaves it to the contact term
         exempt = (self._capsules.exempt(rules.touching or frozenset()) if rules.standoff > 0
@@ -270,7 +269,7 @@ class Refiner:
         boxes = _Boxes(targets, cfg.palm_gap)
         sole = self.sole_height(betas)
         reach_at = None
-        if spec(action).contact_kind == "hand":  # the frame and palm nearest its goal
+        if rules.contact_kind == "hand":  # the frame and palm nearest its goal
             with torch.no_grad():
                 gap = boxes.palm_gap(hand_points(joints0))  # [K, T, 2]
                 nearest_at = gap.reshape(k, -1).argmin(dim=1)
@@ -286,7 +285,7 @@ class Refiner:
             if nearest is None or (step % cfg.requery_every == 0 and step < cfg.steps):
                 nearest = _nearest_points(targets, samples.detach(), exempt)
             terms = self._terms(boxes, action, joints, r_new, samples, nearest,
-                                (planted, ankle_z, sole),
+                                (planted, ankle_z), sole,
                                 anchor_j, d_trans, d_orient, d_pose, low_toes, reach_at)
             total = sum(getattr(cfg, name) * value for name, value in terms.items())
             if step == 0:
@@ -305,13 +304,12 @@ class Refiner:
 
     def _terms(self, boxes: _Boxes, action: str, joints: Tensor, rotations: Tensor,
                samples: Tensor, nearest: tuple[Tensor, Tensor, Tensor],
-               planted_at: tuple[Tensor, Tensor, float],
+               planted_at: tuple[Tensor, Tensor], sole: float,
                anchor: int, d_trans: Tensor, d_orient: Tensor, d_pose: Tensor,
                low_toes: Tensor, reach_at: tuple[Tensor, Tensor] | None = None
                ) -> dict[str, Tensor]:
         k = len(joints)
         points, normals, valid = nearest
-        sole = planted_at[2]
         radius = self.radius.expand(samples.shape[:-1])
         signed = ((samples - points) * normals).sum(-1)
         close = valid & ((samples - points).norm(dim=-1) < radius + 0.05)
@@ -327,7 +325,7 @@ class Refiner:
             contact = (gap.square().sum() + self._clear(boxes, action, at_reach, sole)) / k
         ankles = joints[..., self._ankles, :]
         slide = (ankles[:, 1:, :, :2] - ankles[:, :-1, :, :2]).norm(dim=-1)
-        planted, planted_z, _ = planted_at  # a planted ankle does not slide
+        planted, planted_z = planted_at  # a planted ankle does not slide
         held = planted[:, 1:] & planted[:, :-1]
         # beside its target, whose points then push the body, nor lift (resting on it,
         # holding the ankles' heights makes the feet slide as the pelvis settles)

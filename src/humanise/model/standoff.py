@@ -24,7 +24,7 @@ sample stays as decoded.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -34,20 +34,15 @@ from torch import Tensor
 from humanise.scene.types import SceneObject
 from humanise.synth.actions.footprint import footprint_distance, footprint_sdf
 
+if TYPE_CHECKING:
+    from humanise.model.refine import RefineTarget
+
 BODY_RADIUS = 0.2  # metres from the pelvis column to the nearest scene point
 COLUMN = (0.15, 0.45, 0.75, 1.05, 1.35, 1.65)  # heights over the floor the column is tested at
 FLOOR_GAP = 0.1  # metres: a place farther than this from every floor point is off the floor
 RING_SPACING = 0.05  # metres between candidate places along the ring
 TRAVELLING = 0.5  # metres of pelvis path before the anchor: more is a clip that travels
 TURN_FRAMES = 30  # frames over which a bent walk turns to face the target at its end
-
-
-@dataclass(frozen=True)
-class Moved:
-    """Which samples stepped out (``[K]`` bool) and by how much (metres, at the anchor)."""
-
-    moved: np.ndarray
-    distance: np.ndarray
 
 
 def ring(target: SceneObject, distance: float, spacing: float = RING_SPACING) -> np.ndarray:
@@ -104,39 +99,40 @@ def entry_point(pelvis: np.ndarray, target: SceneObject, margin: float, anchor: 
 
 
 def step_out(trans: Float[Tensor, "K T 3"], rotations: Float[Tensor, "K T 22 3 3"],
-             pelvis_offset: Float[Tensor, "K 3"], targets: list, standoff: float,
-             anchor: int) -> tuple[Tensor, Tensor, Moved]:
+             pelvis_offset: Float[Tensor, " 3"], targets: list[RefineTarget], standoff: float,
+             anchor: int) -> tuple[Tensor, Tensor, np.ndarray]:
     """Each sample whose anchor pelvis is closer than half ``standoff`` to its target's
-    footprint moved to a free place ``standoff`` outside it (see the module doc);
-    ``targets``: the refinement's ``RefineTarget`` of each sample, ``pelvis_offset``: the
-    pelvis joint less ``trans``."""
+    footprint moved to a free place ``standoff`` outside it (see the module doc), and
+    which samples moved (``[K]``); ``targets``: each sample's, ``pelvis_offset``: the
+    pelvis joint less ``trans`` (the rest pose's pelvis)."""
     k, frames = trans.shape[:2]
     trans, rotations = trans.clone(), rotations.clone()
-    pelvis = (trans + pelvis_offset[:, None]).detach().numpy().astype(np.float64)
+    pelvis = (trans + pelvis_offset).detach().numpy().astype(np.float64)
     moved = np.zeros(k, dtype=bool)
-    distance = np.zeros(k)
+    free: dict[int, np.ndarray] = {}  # each target's free places, found once
     for i, target in enumerate(targets):
         obj = target.target
         if footprint_sdf(obj, pelvis[i, anchor, :2]) >= 0.5 * standoff:
             continue
-        places = ring(obj, standoff)
-        ok = free_places(places, target.floor_z, target.obstacles)
-        if not ok.any():
+        if obj.id not in free:
+            places = ring(obj, standoff)
+            free[obj.id] = places[free_places(places, target.floor_z, target.obstacles)]
+        if not len(free[obj.id]):
             continue
         came_from = entry_point(pelvis[i, :, :2], obj, standoff, anchor)
-        best = places[ok][np.argmin(np.linalg.norm(places[ok] - came_from, axis=1))]
+        best = free[obj.id][np.argmin(np.linalg.norm(free[obj.id] - came_from, axis=1))]
         shift = best - pelvis[i, anchor, :2]
         path = np.linalg.norm(np.diff(pelvis[i, :anchor + 1, :2], axis=0), axis=1)
         if path.sum() > TRAVELLING:  # bend the walk: the shift grows with the path walked
             share = np.concatenate([[0.0], np.cumsum(path) / path.sum(),
                                     np.ones(frames - anchor - 1)])
             trans[i, :, :2] += torch.as_tensor(share[:, None] * shift, dtype=trans.dtype)
-            _face_at_the_end(trans[i], rotations[i], pelvis_offset[i], obj, anchor)
+            _face_at_the_end(trans[i], rotations[i], pelvis_offset, obj, anchor)
         else:  # on the spot: move it whole and turn it to face the target
             trans[i, :, :2] += torch.as_tensor(shift, dtype=trans.dtype)
-            _face(trans[i], rotations[i], pelvis_offset[i], obj, anchor)
-        moved[i], distance[i] = True, float(np.linalg.norm(shift))
-    return trans, rotations, Moved(moved, distance)
+            _face(trans[i], rotations[i], pelvis_offset, obj, anchor)
+        moved[i] = True
+    return trans, rotations, moved
 
 
 def _turn_needed(trans: Tensor, rotations: Tensor, pelvis_offset: Tensor,
