@@ -245,8 +245,7 @@ class Refiner:
             stepped = int(moved.sum())
         # beside the target, it is an obstacle too, but for the parts the action touches it
         # with; what rests on it (sit, lie down) leaves it to the contact term
-        exempt = (self._capsules.exempt(rules.touching or frozenset()) if rules.standoff > 0
-                  else np.ones(len(self._capsules.radius), dtype=bool))
+        exempt = self._capsules.exempt(rules.touching if rules.standoff > 0 else None)
         judged = sorted({*range(0, frames, cfg.frame_step), anchor})
         full_spline = _spline(frames, min(cfg.knots, frames))
         knots = full_spline.shape[1]

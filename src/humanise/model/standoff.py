@@ -24,7 +24,8 @@ sample stays as decoded.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from collections.abc import Sequence
+from typing import Any, Protocol
 
 import numpy as np
 import torch
@@ -34,8 +35,13 @@ from torch import Tensor
 from humanise.scene.types import SceneObject
 from humanise.synth.actions.footprint import footprint_distance, footprint_sdf
 
-if TYPE_CHECKING:
-    from humanise.model.refine import RefineTarget
+
+class Beside(Protocol):
+    """What stepping out reads of a sample's target (``refine.RefineTarget`` has it)."""
+
+    target: SceneObject
+    floor_z: float
+    obstacles: Any  # ``refine.Obstacles``
 
 BODY_RADIUS = 0.2  # metres from the pelvis column to the nearest scene point
 COLUMN = (0.15, 0.45, 0.75, 1.05, 1.35, 1.65)  # heights over the floor the column is tested at
@@ -99,7 +105,7 @@ def entry_point(pelvis: np.ndarray, target: SceneObject, margin: float, anchor: 
 
 
 def step_out(trans: Float[Tensor, "K T 3"], rotations: Float[Tensor, "K T 22 3 3"],
-             pelvis_offset: Float[Tensor, " 3"], targets: list[RefineTarget], standoff: float,
+             pelvis_offset: Float[Tensor, " 3"], targets: Sequence[Beside], standoff: float,
              anchor: int) -> tuple[Tensor, Tensor, np.ndarray]:
     """Each sample whose anchor pelvis is closer than half ``standoff`` to its target's
     footprint moved to a free place ``standoff`` outside it (see the module doc), and

@@ -65,7 +65,10 @@ class Capsules:
                        beyond)
         return start + self.fraction[None, :, None] * (end - start)
 
-    def exempt(self, bones: frozenset[str]) -> np.ndarray:
+    def exempt(self, bones: frozenset[str] | None) -> np.ndarray:
+        """``[S]`` the samples of the bones that may touch the target (``None``: all)."""
+        if bones is None:
+            return np.ones(len(self.radius), dtype=bool)
         return np.isin(self.bone, [JOINT_NAMES.index(b) for b in bones])
 
 

@@ -75,8 +75,7 @@ def prepare_motion(motion: Motion, model: BodyModel, action: str | None = None,
     if len(first) > MAX_PROBES:  # a spread subset is as good a probe of the floor
         first = first[np.linspace(0, len(first) - 1, MAX_PROBES).astype(int)]
     capsules = _capsules(model)
-    exempt = (np.ones(len(capsules.radius), dtype=bool) if rules.touching is None
-              else capsules.exempt(rules.touching))
+    exempt = capsules.exempt(rules.touching)
     axes = capsules.samples(posed.joints).astype(np.float32)
     rule = rule or CollisionRule()
     core = rule.core(capsules.radius)
